@@ -40,8 +40,8 @@ from fixedtime.references.quadrotor import (
 from fixedtime.sim.loop import ClosedLoop, SimConfig, simulate_batch
 
 P = QuadrotorParams()
-CTRL_DT = 0.001  # see docs/assumptions.md (quadrotor_controllers): Table 2 gains at 200 Hz
-CFG = SimConfig(t_final=14.0, dt=0.001, mode="sampled", control_dt=CTRL_DT, output_dt=0.01)
+CTRL_DT = 0.005  # Sec. 4: 200 Hz, plant RK4 and controller Euler at the same rate
+CFG = SimConfig(t_final=14.0, dt=CTRL_DT, mode="sampled", control_dt=CTRL_DT, output_dt=0.01)
 X0_CASES = (-2.0, -1.0, 2.0, 3.0)  # Sec. 4.2, eta0 = [c, c, c] (signs restored, ours)
 
 
@@ -170,6 +170,18 @@ def test_regulation_four_initial_positions_fixed_time(ftdob_runs):
     assert max(times) - min(times) < 1.5
 
 
+def test_no_attitude_limit_cycle_at_200Hz(ftdob_runs):
+    """Sec. 4's 200 Hz with Table 2 gains: after the transient the torques are quiet (the
+    explicit-Euler TDs/FTDOs diverge or cycle at 0.2 rad here, docs/assumptions.md)."""
+    t = np.asarray(ftdob_runs.time)
+    w = (t >= 5.0) & (t < 10.0)
+    tau = np.asarray(ftdob_runs.signals["u"])[:, w, 1:4]
+    e_rho = np.asarray(ftdob_runs.signals["e_rho"])[:, w, :2]
+    std_tau, std_att = tau.std(axis=1).max(axis=1), e_rho.std(axis=1).max(axis=1)
+    print("torque std 5-10 s [N m]:", std_tau, "roll/pitch error std [rad]:", std_att)
+    assert np.all(std_tau < 0.05) and np.all(std_att < 1e-3)
+
+
 def test_xi_acts_only_under_saturation(ftdob_runs):
     s = ftdob_runs.signals
     sat = np.asarray(s["sat_active_eta"])
@@ -216,7 +228,7 @@ BASELINES = (QuadrotorPID(), QuadrotorFTPD(), QuadrotorBackstepping())
 
 @pytest.mark.parametrize("ctrl", BASELINES, ids=lambda c: type(c).__name__)
 def test_baselines_hover_and_track(ctrl):
-    cfg = SimConfig(t_final=8.0, dt=0.001, mode="sampled", control_dt=CTRL_DT, output_dt=0.01)
+    cfg = SimConfig(t_final=8.0, dt=CTRL_DT, mode="sampled", control_dt=CTRL_DT, output_dt=0.01)
     loops = stack([loop(ctrl, HOVER), loop(ctrl, TRACK)])
     x0s = jnp.stack([x0_at([2.0, 2.0, 2.0]), x0_at(TRACK.trajectory(0.0).position + 0.3)])
     out = simulate_batch(loops, x0s, cfg)

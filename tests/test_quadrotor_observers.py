@@ -9,6 +9,7 @@ import pytest
 
 import fixedtime  # noqa: F401  (float64)
 from fixedtime.core.validate import ParameterError
+from fixedtime.observers.implicit_step import implicit_injection
 from fixedtime.observers.quadrotor_ftdo import (
     FTDOGains,
     fal1,
@@ -16,6 +17,8 @@ from fixedtime.observers.quadrotor_ftdo import (
     fal3,
     ftdo_derivative,
     ftdo_init,
+    ftdo_sample_init,
+    ftdo_sample_step,
     lemma45_holds,
     rotational_ftdo_gains,
     translational_ftdo_gains,
@@ -183,3 +186,78 @@ def test_td_tracks_signal_and_derivative():
 def test_td_validation():
     with pytest.raises(ParameterError, match="eq. 15/23"):
         FixedTimeTD(r1=-1.0)
+
+
+# ---------------------------------------------------------------- implicit (sampled) steps
+TS = 0.005  # Sec. 4: 200 Hz
+
+
+@pytest.mark.parametrize("k1,k2,mu", [(60.0, 1e6, 1.0), (10.0, 100.0, 1.0), (20.0, 150.0, 0.3)])
+def test_implicit_injection_solves_the_backward_euler_equation(k1, k2, mu):
+    """Root of x + Ts k1 phi1(x) + Ts^2 k2 phi2(x) = c, checked against SciPy's brentq."""
+    from scipy.optimize import brentq
+
+    rng = np.random.default_rng(0)
+    c = np.concatenate([[0.0], rng.normal(size=20) * 10.0 ** rng.uniform(-8, 4, 20)])
+    x, s = (np.asarray(a) for a in implicit_injection(jnp.asarray(c), TS, k1, k2, mu))
+    jump = 0.5 * TS**2 * k2
+
+    def lhs(v, sel=None):
+        return v + TS * k1 * float(td_phi1(v, mu)) + TS**2 * k2 * float(td_phi2(v, mu, sel))
+
+    for ci, xi, si in zip(c, x, s, strict=True):
+        assert abs(si) <= 1.0
+        if abs(ci) <= jump:  # inside the set-valued jump: x = 0, s selects the sign value
+            assert xi == 0.0 and abs(lhs(0.0, si) - ci) <= 1e-12 * max(1.0, abs(ci))
+        else:
+            ref = brentq(lambda v, ci=ci: lhs(v) - ci, *sorted((0.0, ci)), xtol=1e-300)
+            assert si == np.sign(ci)
+            np.testing.assert_allclose(xi, ref, rtol=1e-11, atol=1e-300)
+
+
+def test_implicit_td_is_exact_on_a_parabola_and_does_not_chatter():
+    """alpha = a t^2 with r2/2 > |alpha''|: after a finite transient the implicit TD sits on
+    the sliding set, where its rate is the backward difference 2 a t - a Ts, exactly."""
+    td = FixedTimeTD(r1=10.0, r2=100.0, mu=1.0)
+    a = 3.0
+    s = td.init(jnp.asarray([1.0]))  # 1 away from alpha(0) = 0
+    rates = []
+    for k in range(400):  # 2 s
+        t = k * TS
+        s, r = td.sample_step(s, jnp.asarray([a * t * t]), TS)
+        rates.append(float(r[0]))
+    t = np.arange(400) * TS
+    err = np.asarray(rates) - (2 * a * t - a * TS)
+    assert np.max(np.abs(err[t > 1.0])) < 1e-9
+    # the explicit Euler TD at the same rate chatters around the derivative
+    s = td.init(jnp.asarray([1.0]))
+    expl = []
+    for k in range(400):
+        al = jnp.asarray([a * (k * TS) ** 2])
+        expl.append(float(td.rate(s, al)[0]))
+        s = jax.tree_util.tree_map(lambda u, v: u + TS * v, s, td.derivative(s, al))
+    assert np.std(np.diff(np.asarray(expl)[t > 1.0])) > 1e3 * np.std(np.diff(err[t > 1.0]))
+
+
+@pytest.mark.parametrize("gains", [translational_ftdo_gains(), rotational_ftdo_gains()])
+def test_implicit_ftdo_recovers_a_constant_disturbance_exactly(gains):
+    """q'' = b_k + Delta under a zero-order hold (b_k random, held per sample): z1 -> q,
+    z3 -> Delta with no chattering; eq. 11 / 19 stepped by ftdo_sample_step."""
+    rng = np.random.default_rng(1)
+    delta = jnp.asarray([1.5, -2.0, 0.7])
+    q, qd = jnp.zeros(3), jnp.zeros(3)
+    s = ftdo_sample_init(q + 0.2, qd, TS)  # start 0.2 off in q
+    b_prev = jnp.zeros(3)
+    z3, z1_err = [], []
+    for _ in range(600):  # 3 s
+        s = ftdo_sample_step(gains, s, q, b_prev, TS)
+        z3.append(np.asarray(s.z3))
+        z1_err.append(np.asarray(s.z1 - q))
+        b = jnp.asarray(rng.normal(size=3) * 5.0)  # the next held input
+        acc = b + delta
+        q, qd = q + TS * qd + 0.5 * TS**2 * acc, qd + TS * acc  # exact under the hold
+        b_prev = b
+    z3 = np.asarray(z3)
+    late = z3[-100:]
+    np.testing.assert_allclose(late, np.broadcast_to(delta, late.shape), atol=1e-9)
+    assert np.max(np.abs(np.asarray(z1_err)[-100:])) < 1e-12  # on the sliding set: z1 = q

@@ -21,7 +21,7 @@ IDS = ("quadrotor/table1", "quadrotor/fig6", "quadrotor/table3", "quadrotor/tabl
 @pytest.mark.parametrize("sid", IDS)
 def test_prepares_in_sampled_mode(sid):
     _, _, v, exp = prepare(sid, None, SHORT)
-    assert exp.config.mode == "sampled" and exp.config.control_dt == v["control_dt"] == 1e-3
+    assert exp.config.mode == "sampled" and exp.config.control_dt == v["control_dt"] == 5e-3
     assert exp.loop.controller.sample_time == v["control_dt"]
 
 

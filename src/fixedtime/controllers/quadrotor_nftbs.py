@@ -48,6 +48,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, ClassVar, NamedTuple
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import Array
@@ -63,6 +64,8 @@ from fixedtime.observers.quadrotor_ftdo import (
     FTDOState,
     ftdo_derivative,
     ftdo_init,
+    ftdo_sample_init,
+    ftdo_sample_step,
     rotational_ftdo_gains,
     translational_ftdo_gains,
 )
@@ -297,6 +300,8 @@ class NFTBSState(NamedTuple):
     td_att: TDState  # (phi_d, theta_d): their rates for rho_d' (ours)
     xi_eta: Array  # xi_eta2 (eq. 18)
     xi_rho: Array  # xi_rho2 (eq. 26)
+    b_eta: Array  # known acceleration of eq. 11 held since the last sample (implicit steps)
+    b_rho: Array  # known acceleration of eq. 19 held since the last sample (implicit steps)
 
 
 @pytree_dataclass
@@ -313,13 +318,14 @@ class QuadrotorNFTBS:
         default_factory=lambda: FixedTimeTD(r1=10.0, r2=100.0, mu=1.0)
     )
     td_rho: FixedTimeTD = dataclasses.field(
-        default_factory=lambda: FixedTimeTD(r1=60.0, r2=2000.0, mu=1.0)
+        default_factory=lambda: FixedTimeTD(r1=60.0, r2=1.0e6, mu=1.0)
     )
     td_att: FixedTimeTD = dataclasses.field(
         default_factory=lambda: FixedTimeTD(r1=30.0, r2=500.0, mu=1.0)
     )
     use_observer: bool = static_field(default=True)
-    sample_time: float | None = static_field(default=0.001)  # s, Ts (control_dt) for xi
+    sample_time: float | None = static_field(default=0.005)  # s, Ts = control_dt (Sec. 4)
+    discretisation: str = static_field(default="implicit")  # of the TDs/FTDOs at Ts
     min_vertical: float = 0.5  # m/s^2, realisability floor of a_z + g (ours)
     max_tilt: float = 1.0  # rad, tilt bound of the commanded thrust (ours, Assumption 1)
 
@@ -336,6 +342,14 @@ class QuadrotorNFTBS:
     def __post_init__(self) -> None:
         if not is_concrete(self):
             return
+        require(
+            self.discretisation in ("implicit", "explicit"),
+            "discretisation",
+            f"be 'implicit' or 'explicit' (got {self.discretisation!r})",
+            "Sec. 4 (controller states stepped by Euler)",
+        )
+        if self.sample_time is not None:
+            positive("sample_time", self.sample_time, "the controller period control_dt")
         if self.use_observer:
             for loop, name, thm in ((self.eta, "eta", "Theorem 1"), (self.rho, "rho", "Theorem 2")):
                 require(
@@ -347,23 +361,41 @@ class QuadrotorNFTBS:
                 )
 
     # -- the law -------------------------------------------------------------------------
+    @property
+    def _implicit(self) -> bool:
+        """TDs and FTDOs stepped implicitly to each sample (sampled-data, the default)."""
+        return self.sample_time is not None and self.discretisation == "implicit"
+
+    def _td(self, name: str, state: TDState, signal: Array) -> tuple[Array, TDState]:
+        """(estimate of signal', TD state at this sample) of eq. 15 / 23."""
+        td = getattr(self, name)
+        if self._implicit:
+            new, rate = td.sample_step(state, signal, self.sample_time)
+            return rate, new
+        return td.rate(state, signal), state
+
     def _law(self, z: NFTBSState, y: QuadrotorMeasurement, ref: QuadrotorReference) -> dict:
         P, ge, gr = self.params, self.eta, self.rho
         g_e3 = P.g * jnp.asarray(_E3)
         on = 1.0 if self.use_observer else 0.0
         v = lambda a: jnp.asarray(a, dtype=float)  # noqa: E731
+        obs_eta, obs_rho = z.obs_eta, z.obs_rho
+        if self._implicit:  # correct the observers with this sample (eq. 11, 19)
+            ts = self.sample_time
+            obs_eta = ftdo_sample_step(self.obs_eta, obs_eta, y.position, z.b_eta, ts)
+            obs_rho = ftdo_sample_step(self.obs_rho, obs_rho, y.euler, z.b_rho, ts)
         # translational loop, eq. 14-17
         e = y.position - ref.position
         alpha_eta = (
             ref.velocity - v(ge.k11) * jnp.tanh(v(ge.m1) * e) - v(ge.k12) * h_switch(e, ge.p)
         )
         e2 = y.velocity - alpha_eta
-        sigma_eta = self.td_eta.rate(z.td_eta, alpha_eta)
+        sigma_eta, td_eta = self._td("td_eta", z.td_eta, alpha_eta)
         u_eta = (
             -e
             + g_e3
             + (P.k_t / P.m) * y.velocity
-            - on * z.obs_eta.z3
+            - on * obs_eta.z3
             + sigma_eta
             - (v(ge.k21) + v(ge.xi1)) * jnp.tanh(v(ge.m2) * e2)
             - v(ge.k22) * h_switch(e2, ge.p)
@@ -376,20 +408,19 @@ class QuadrotorNFTBS:
         # rotational loop, eq. 22-25
         att_d = jnp.stack([phi_d, theta_d])
         rho_d = jnp.concatenate([att_d, jnp.asarray(ref.yaw)[None]])
-        rho_d_dot = jnp.concatenate(
-            [self.td_att.rate(z.td_att, att_d), jnp.asarray(ref.yaw_rate)[None]]
-        )
+        att_d_dot, td_att = self._td("td_att", z.td_att, att_d)
+        rho_d_dot = jnp.concatenate([att_d_dot, jnp.asarray(ref.yaw_rate)[None]])
         e_rho = attitude_error(y.euler, rho_d)
         alpha_rho = (
             rho_d_dot - v(gr.k11) * jnp.tanh(v(gr.m1) * e_rho) - v(gr.k12) * h_switch(e_rho, gr.p)
         )
         e2_rho = y.euler_rates - alpha_rho
-        sigma_rho = self.td_rho.rate(z.td_rho, alpha_rho)
+        sigma_rho, td_rho = self._td("td_rho", z.td_rho, alpha_rho)
         A_rho, B_rho = rotational_terms(measurement_state(y), P)
         acc_cmd = (
             -e_rho
             - A_rho
-            - on * z.obs_rho.z3
+            - on * obs_rho.z3
             + sigma_rho
             - (v(gr.k21) + v(gr.xi1)) * jnp.tanh(v(gr.m2) * e2_rho)
             - v(gr.k22) * h_switch(e2_rho, gr.p)
@@ -415,9 +446,11 @@ class QuadrotorNFTBS:
             "alpha_rho": alpha_rho,
             "sigma_rho": sigma_rho,
             "A_rho": A_rho,
-            "B_sat_tau": B_rho @ tau_sat,
             "delta_tau": dtau,
             "tau": tau,
+            "b_eta": u_bar - g_e3 - (P.k_t / P.m) * y.velocity,  # known part of eq. 11
+            "b_rho": A_rho + B_rho @ tau_sat,  # known part of eq. 19
+            "states": (obs_eta, obs_rho, td_eta, td_rho, td_att),  # at this sample
         }
 
     # -- block contract --------------------------------------------------------------------
@@ -425,6 +458,13 @@ class QuadrotorNFTBS:
         """Observers on the measurement, xi = 0, each TD on its signal at t0 with zero rate."""
         z3 = jnp.zeros(3)
         z2 = jnp.zeros(2)
+        if self._implicit:
+            ts = self.sample_time
+            obs_eta = ftdo_sample_init(y0.position, y0.velocity, ts)
+            obs_rho = ftdo_sample_init(y0.euler, y0.euler_rates, ts)
+        else:
+            obs_eta = ftdo_init(y0.position, y0.velocity)
+            obs_rho = ftdo_init(y0.euler, y0.euler_rates)
         e0 = y0.position - ref0.position
         ge = self.eta
         alpha0 = (
@@ -433,13 +473,15 @@ class QuadrotorNFTBS:
             - jnp.asarray(ge.k12) * h_switch(e0, ge.p)
         )
         z = NFTBSState(
-            obs_eta=ftdo_init(y0.position, y0.velocity),
-            obs_rho=ftdo_init(y0.euler, y0.euler_rates),
+            obs_eta=obs_eta,
+            obs_rho=obs_rho,
             td_eta=self.td_eta.init(alpha0),
             td_rho=self.td_rho.init(z3),
             td_att=self.td_att.init(z2),
             xi_eta=z3,
             xi_rho=z3,
+            b_eta=z3,
+            b_rho=z3,
         )
         z = z._replace(td_att=self.td_att.init(self._law(z, y0, ref0)["att_d"]))
         return z._replace(td_rho=self.td_rho.init(self._law(z, y0, ref0)["alpha_rho"]))
@@ -457,11 +499,12 @@ class QuadrotorNFTBS:
                 "sigma_rho", "delta_tau",
             )
         }  # fmt: skip
+        obs_eta, obs_rho = k["states"][:2]
         signals.update(
-            d_hat_eta=z.obs_eta.z3,
-            d_hat_rho=z.obs_rho.z3,
-            eta_hat=z.obs_eta.z1,
-            eta_dot_hat=z.obs_eta.z2,
+            d_hat_eta=obs_eta.z3,
+            d_hat_rho=obs_rho.z3,
+            eta_hat=obs_eta.z1,
+            eta_dot_hat=obs_eta.z2,
             xi_eta2=z.xi_eta,
             xi_rho2=z.xi_rho,
             sat_active_eta=(jnp.sum(k["delta_u_eta"] ** 2) > 0).astype(float),
@@ -480,15 +523,25 @@ class QuadrotorNFTBS:
         """Eq. 11, 15, 18, 19, 23, 26. Uses the commanded (nominally saturated) inputs, never
         ``u_applied``: the controller does not know E (the failure is in Delta)."""
         k = self._law(z, y, ref)
-        P, ge, gr = self.params, self.eta, self.rho
-        b_eta = k["u_bar_eta"] - P.g * jnp.asarray(_E3) - (P.k_t / P.m) * y.velocity
-        b_rho = k["A_rho"] + k["B_sat_tau"]
-        return NFTBSState(
-            obs_eta=ftdo_derivative(self.obs_eta, z.obs_eta, y.position, b_eta),
-            obs_rho=ftdo_derivative(self.obs_rho, z.obs_rho, y.euler, b_rho),
-            td_eta=self.td_eta.derivative(z.td_eta, k["alpha_eta"]),
-            td_rho=self.td_rho.derivative(z.td_rho, k["alpha_rho"]),
-            td_att=self.td_att.derivative(z.td_att, k["att_d"]),
+        ge, gr = self.eta, self.rho
+        zeros = jnp.zeros(3)
+        if self._implicit:  # the loop's Euler step lands on the states at this sample
+            ts = self.sample_time
+            new = NFTBSState(*k["states"], z.xi_eta, z.xi_rho, k["b_eta"], k["b_rho"])
+            rates = jax.tree_util.tree_map(lambda a, b: (a - b) / ts, new, z)
+        else:
+            rates = NFTBSState(
+                obs_eta=ftdo_derivative(self.obs_eta, z.obs_eta, y.position, k["b_eta"]),
+                obs_rho=ftdo_derivative(self.obs_rho, z.obs_rho, y.euler, k["b_rho"]),
+                td_eta=self.td_eta.derivative(z.td_eta, k["alpha_eta"]),
+                td_rho=self.td_rho.derivative(z.td_rho, k["alpha_rho"]),
+                td_att=self.td_att.derivative(z.td_att, k["att_d"]),
+                xi_eta=zeros,
+                xi_rho=zeros,
+                b_eta=zeros,
+                b_rho=zeros,
+            )
+        return rates._replace(
             xi_eta=xi_derivative(
                 z.xi_eta,
                 k["e2_eta"],

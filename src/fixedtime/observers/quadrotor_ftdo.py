@@ -51,6 +51,8 @@ from jax.typing import ArrayLike
 from fixedtime.core.functions import sat, sig
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import positive, require
+from fixedtime.observers.implicit_step import implicit_injection
+from fixedtime.observers.tracking_differentiator import td_phi2
 from fixedtime.plants.actuators import is_concrete
 from fixedtime.plants.quadrotor import (
     QuadrotorDisturbance,
@@ -68,6 +70,8 @@ __all__ = [
     "fal3",
     "ftdo_derivative",
     "ftdo_init",
+    "ftdo_sample_init",
+    "ftdo_sample_step",
     "lemma45_holds",
     "rotational_ftdo_gains",
     "total_disturbances_from_log",
@@ -86,10 +90,10 @@ def fal1(e: ArrayLike, lam1: ArrayLike) -> Array:
     return jnp.asarray(lam1) * (sig(e, 0.5) + sig(e, 1.5))
 
 
-def fal2(e: ArrayLike, lam2: ArrayLike) -> Array:
-    """fal2(e) = lambda2 (1/2 sign(e) + 2 e + 3/2 sig^2(e)), eq. 12 / 20."""
-    e = jnp.asarray(e)
-    return jnp.asarray(lam2) * (0.5 * jnp.sign(e) + 2.0 * e + 1.5 * sig(e, 2.0))
+def fal2(e: ArrayLike, lam2: ArrayLike, s: ArrayLike | None = None) -> Array:
+    """fal2(e) = lambda2 (1/2 sign(e) + 2 e + 3/2 sig^2(e)), eq. 12 / 20 (= lambda2 phi2 of
+    the TD with mu = 1); ``s`` replaces sign(e) by a selection in [-1, 1]."""
+    return jnp.asarray(lam2) * td_phi2(e, 1.0, s)
 
 
 def fal3(e: ArrayLike, lam3: ArrayLike) -> Array:
@@ -194,6 +198,42 @@ def ftdo_derivative(g: FTDOGains, s: FTDOState, q: ArrayLike, b: ArrayLike) -> F
         z1=fal1(e, lam1) + s.z2,
         z2=fal2(e, lam2) + jnp.asarray(b),
         z3=(fal3(e, lam3) - s.z3) / g.t_c,
+    )
+
+
+def ftdo_sample_init(q0: ArrayLike, qdot0: ArrayLike, ts: float) -> FTDOState:
+    """The state one sample before t0 such that :func:`ftdo_sample_step` at t0 returns
+    (q0, q'0, 0): z1 = q0 - Ts q'0, z2 = q'0, z3 = 0 (with b_prev = 0)."""
+    q0, qdot0 = (jnp.asarray(v, dtype=float) for v in (q0, qdot0))
+    return FTDOState(q0 - ts * qdot0, qdot0, jnp.zeros_like(q0))
+
+
+def ftdo_sample_step(
+    g: FTDOGains, s: FTDOState, q: ArrayLike, b_prev: ArrayLike, ts: float
+) -> FTDOState:
+    """Eq. 11 / 19 stepped to the sample q_k (sampled-data, implicit injections).
+
+    ``s`` is the estimate at the previous sample and ``b_prev`` the known acceleration
+    held since then (the zero-order-held input). The known part is integrated exactly over
+    the hold, the injections by implicit Euler at the new error e = q_k - z1_k::
+
+        z2_k = z2 + Ts (b_prev + fal2(e))
+        z1_k = z1 + Ts z2 + Ts^2/2 b_prev + Ts fal1(e) + Ts^2 fal2(e)
+        z3_k = (z3 + (Ts/t_c) lambda3 s) / (1 + Ts/t_c)
+
+    with s the selected sign (:func:`~fixedtime.observers.implicit_step.implicit_injection`).
+    For a constant Delta on the sliding set, fal2 = Delta and z3 -> (2 lambda3/lambda2) Delta
+    within a few samples, with no numerical chattering; z2 then lags q' by Ts Delta / 2.
+    """
+    lam1, lam2, lam3 = (jnp.asarray(v, dtype=float) for v in (g.lambda1, g.lambda2, g.lambda3))
+    q, b_prev = jnp.asarray(q, dtype=float), jnp.asarray(b_prev, dtype=float)
+    c = q - s.z1 - ts * s.z2 - 0.5 * ts**2 * b_prev
+    e, sel = implicit_injection(c, ts, lam1, lam2, 1.0)
+    a = ts / g.t_c
+    return FTDOState(
+        z1=q - e,
+        z2=s.z2 + ts * (b_prev + fal2(e, lam2, sel)),
+        z3=(s.z3 + a * lam3 * sel) / (1.0 + a),
     )
 
 

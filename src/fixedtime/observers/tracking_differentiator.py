@@ -27,6 +27,7 @@ from jax.typing import ArrayLike
 from fixedtime.core.functions import sig
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import positive
+from fixedtime.observers.implicit_step import implicit_injection
 from fixedtime.plants.actuators import is_concrete
 
 __all__ = ["FixedTimeTD", "TDState", "td_phi1", "td_phi2"]
@@ -44,11 +45,14 @@ def td_phi1(e: ArrayLike, mu: ArrayLike) -> Array:
     return sig(e, 0.5) + jnp.asarray(mu) * sig(e, 1.5)
 
 
-def td_phi2(e: ArrayLike, mu: ArrayLike) -> Array:
-    """phi2(e) = phi1'(e) phi1(e) = 1/2 sign(e) + 2 mu e + 3/2 mu^2 sig^2(e) (eq. 15)."""
+def td_phi2(e: ArrayLike, mu: ArrayLike, s: ArrayLike | None = None) -> Array:
+    """phi2(e) = phi1'(e) phi1(e) = 1/2 sign(e) + 2 mu e + 3/2 mu^2 sig^2(e) (eq. 15).
+
+    ``s`` replaces sign(e) by a selection in [-1, 1] (the implicit step at e = 0)."""
     e = jnp.asarray(e)
     mu = jnp.asarray(mu)
-    return 0.5 * jnp.sign(e) + 2.0 * mu * e + 1.5 * mu**2 * sig(e, 2.0)
+    s = jnp.sign(e) if s is None else jnp.asarray(s)
+    return 0.5 * s + 2.0 * mu * e + 1.5 * mu**2 * sig(e, 2.0)
 
 
 @pytree_dataclass
@@ -78,6 +82,23 @@ class FixedTimeTD:
         """sigma = alpha_hat', the estimate of alpha' (eq. 15 second line)."""
         e = jnp.asarray(alpha) - s.alpha_hat
         return s.sigma2 + jnp.asarray(self.r1, dtype=float) * td_phi1(e, self.mu)
+
+    def sample_step(self, s: TDState, alpha: ArrayLike, ts: float) -> tuple[TDState, Array]:
+        """Implicit Euler step to the sample alpha_k: (state at k, rate sigma_k).
+
+        ``s`` holds (alpha_hat, sigma_2) of the previous sample. With e = alpha_k -
+        alpha_hat_k, the step alpha_hat_k = alpha_hat + Ts (sigma_2,k + r1 phi1(e)),
+        sigma_2,k = sigma_2 + Ts r2 phi2(e) is solved for e
+        (:func:`fixedtime.observers.implicit_step.implicit_injection`); sigma_k =
+        (alpha_hat_k - alpha_hat) / Ts. On the sliding set (e = 0) this is the backward
+        difference of alpha, without numerical chattering.
+        """
+        alpha = jnp.asarray(alpha, dtype=float)
+        r1, r2 = (jnp.asarray(v, dtype=float) for v in (self.r1, self.r2))
+        c = alpha - s.alpha_hat - ts * s.sigma2
+        e, sel = implicit_injection(c, ts, r1, r2, self.mu)
+        new = TDState(alpha_hat=alpha - e, sigma2=s.sigma2 + ts * r2 * td_phi2(e, self.mu, sel))
+        return new, (new.alpha_hat - s.alpha_hat) / ts
 
     def derivative(self, s: TDState, alpha: ArrayLike) -> TDState:
         """(alpha_hat', sigma_2') of eq. 15 driven by the current alpha."""

@@ -125,11 +125,12 @@ class QuadrotorStepReference:
 
     Derivatives are zero (steps are smoothed by the controllers' tracking differentiators,
     eq. 15). A single waypoint is a fixed-point (hover) reference. Defaults (ours): four
-    points 1-2 m apart with yaw steps, switching at 0, 5, 12, 16 s (so the Sec. 4.3
-    windows 5-10 s and 10-20 s each contain a step, and the 10 s failure is not on a step).
+    points 1-2 m apart with yaw steps, switching at 0, 2.5, 13, 16.5 s: the 5-10 s window
+    of eq. 31 holds no step (as Table 4's e_p2 ~ 1e-5 m^2 implies), two steps follow the
+    10 s failure, and every step has at least 2.5 s (the paper's "within 2 s") to settle.
     """
 
-    times: tuple[float, ...] = (0.0, 5.0, 12.0, 16.0)  # s
+    times: tuple[float, ...] = (0.0, 2.5, 13.0, 16.5)  # s
     positions: tuple[tuple[float, float, float], ...] = (
         (1.0, 1.0, 1.0),
         (-1.0, 1.0, 2.0),

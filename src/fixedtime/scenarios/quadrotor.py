@@ -76,6 +76,9 @@ NFTBS_KEYS: dict[str, Param] = {
         k: Param((td.r1, td.r2, td.mu), "", OURS, f"(r1, r2, mu) of the TD, eq. 15/23 ({k})")
         for k, td in _TD.items()
     },
+    "discretisation": Param(
+        _N.discretisation, "", OURS, "TDs/FTDOs at control_dt: 'implicit' or 'explicit' Euler"
+    ),
     "t_eta": Param(_N.obs_eta.t_c, "s", OURS, "time constant of z_eta3, eq. 11"),
     "t_rho": Param(_N.obs_rho.t_c, "s", OURS, "time constant of z_rho3, eq. 19"),
 }
@@ -90,6 +93,7 @@ def _build_nftbs(v: Mapping[str, Any], ctx: Mapping[str, Any], observer: bool) -
         eta=eta,
         rho=rho,
         use_observer=observer,
+        discretisation=str(v["discretisation"]),
         obs_eta=dataclasses.replace(base.obs_eta, t_c=float(v["t_eta"])),
         obs_rho=dataclasses.replace(base.obs_rho, t_c=float(v["t_rho"])),
         **{k: FixedTimeTD(*(float(a) for a in v[k])) for k in _TD},
@@ -146,10 +150,8 @@ def _common(t_final: float, disturbance: str, failure: bool) -> dict[str, Param]
     d = QuadrotorFig3Disturbance()
     return {
         "t_final": Param(t_final, "s", "Sec. 4 (windows of eq. 30-31)"),
-        "dt": Param(1e-3, "s", OURS, "plant RK4 step (substeps of control_dt)"),
-        "control_dt": Param(
-            1e-3, "s", "Sec. 4 says 200 Hz (5e-3); ours 1e-3", "controller period (Euler)"
-        ),
+        "dt": Param(5e-3, "s", "Sec. 4 (200 Hz)", "plant RK4 step (divides control_dt)"),
+        "control_dt": Param(5e-3, "s", "Sec. 4 (200 Hz)", "controller period (Euler steps)"),
         "output_dt": Param(1e-2, "s", OURS, "logging interval"),
         "mass": Param(0.8, "kg", S4),
         "inertia": Param((3.5e-3, 3.5e-3, 7.0e-3), "kg m^2", S4, "principal moments of J"),
@@ -298,8 +300,17 @@ def _build_table3(v: Mapping[str, Any], controller: Any, name: str) -> Experimen
     return _build_tracking(v, controller, name, ref, _x0(ref.trajectory(0.0).position))
 
 
+def _step_reference(v: Mapping[str, Any]) -> QuadrotorStepReference:
+    return QuadrotorStepReference(
+        times=tuple(v["step_times"]),
+        positions=tuple(tuple(p) for p in v["step_positions"]),
+        yaws=tuple(v["step_yaws"]),
+    )
+
+
 def _build_table4(v: Mapping[str, Any], controller: Any, name: str) -> Experiment:
-    return _build_tracking(v, controller, name, QuadrotorStepReference(), _x0(v["x0_position"]))
+    ref = _step_reference(v)
+    return _build_tracking(v, controller, name, ref, _x0(v["x0_position"]))
 
 
 # ----------------------------------------------------------------------------- metrics
@@ -365,6 +376,7 @@ def _metrics_fig6(ds: Any, v: Mapping[str, Any]) -> pd.DataFrame:
 
 # ----------------------------------------------------------------------------- scenarios
 _ALL5 = ("pid", "ftpd", "bs", "nftbs", "ftdob-nftbs")
+_STEP = QuadrotorStepReference()
 
 TABLE1 = register_scenario(
     Scenario(
@@ -431,6 +443,9 @@ TABLE4 = register_scenario(
         params={
             **_common(20.0, "fig3", failure=True),
             "x0_position": Param((0.0, 0.0, 0.0), "m", OURS, "initial position, at rest"),
+            "step_times": Param(_STEP.times, "s", OURS, "set point k holds from step_times[k]"),
+            "step_positions": Param(_STEP.positions, "m", OURS, "set points (x, y, z)"),
+            "step_yaws": Param(_STEP.yaws, "rad", OURS, "yaw set points"),
         },
         paper_controllers=_ALL5,
         default_controller="ftdob-nftbs",
