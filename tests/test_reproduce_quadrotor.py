@@ -23,5 +23,7 @@ def test_quadrotor_reproduction(tmp_path):
     claims = {c.claim: c for c in summary.claims}
     thrust = claims["After the failure the applied thrust stays within E x 30 N"]
     assert thrust.holds and thrust.ours <= 15.0 + 1e-9
-    rate = pd.read_csv(tmp_path / "rate_200Hz.csv")
-    assert rate.exit.iloc[0] == "completed"  # the 1 kHz reference row
+    rate = pd.read_csv(tmp_path / "rate_200Hz.csv").set_index("configuration")
+    assert rate.loc["200 Hz, implicit (default)", "exit"] == "completed"
+    assert rate.loc["200 Hz, implicit (default)", "std tau_1 6-9 s [N m]"] < 0.05
+    assert claims["The closed loop runs at the paper's 200 Hz with Table 2 gains"].holds

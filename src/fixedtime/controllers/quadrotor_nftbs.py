@@ -55,7 +55,7 @@ from jax import Array
 from jax.typing import ArrayLike
 
 from fixedtime.core.blocks import SignalInfo
-from fixedtime.core.functions import sat, sig
+from fixedtime.core.functions import abs_pow, sat, sig
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import in_open, positive, require
 from fixedtime.observers.quadrotor_ftdo import (
@@ -101,11 +101,11 @@ _E3 = (0.0, 0.0, 1.0)
 # ------------------------------------------------------------------ shared pieces
 
 
-def h_switch(v: ArrayLike, p: ArrayLike) -> Array:
-    """h(v) = sig^(1 + p + p sign(|v| - 1))(v), eq. 14 / 17 / 18 / 22 / 25 / 26."""
+def h_switch(v: ArrayLike, p: float) -> Array:
+    """h(v) = sig^(1 + p + p sign(|v| - 1))(v), eq. 14 / 17 / 18 / 22 / 25 / 26: v inside
+    |v| <= 1 (at |v| = 1 every exponent gives v), sig^(1 + 2p)(v) outside."""
     v = jnp.asarray(v)
-    expo = 1.0 + p + p * jnp.sign(jnp.abs(v) - 1.0)
-    return sig(v, expo)
+    return jnp.where(jnp.abs(v) > 1.0, sig(v, 1.0 + 2.0 * p), v)
 
 
 def measurement_state(y: QuadrotorMeasurement) -> Array:
@@ -202,8 +202,7 @@ def xi_derivative(
         f = -xi - k31 * jnp.sign(xi) - k32 * h_switch(xi, p)
         return f - gain * xi + inject
     ts = float(sample_time)
-    expo = 1.0 + p + p * jnp.sign(jnp.abs(xi) - 1.0)
-    stiff = 1.0 + k32 * jnp.abs(xi) ** (expo - 1.0) + gain
+    stiff = 1.0 + k32 * jnp.where(jnp.abs(xi) > 1.0, abs_pow(xi, 2.0 * p), 1.0) + gain
     towards0 = xi - ts * k31 * jnp.sign(xi)
     towards0 = jnp.where(jnp.sign(towards0) == jnp.sign(xi), towards0, 0.0)
     xi_next = (towards0 + ts * inject) / (1.0 + ts * stiff)
@@ -226,7 +225,7 @@ class LoopGains:
     ``delta_obs`` (delta_eta / delta_rho of Lemma 4 / 5) are ours.
     """
 
-    p: float = 0.5  # Table 2 p_eta / p_rho; 0 < p < 1 (eq. 14)
+    p: float = static_field(default=0.5)  # Table 2 p_eta / p_rho; 0 < p < 1 (eq. 14)
     k11: tuple[float, ...] = (1.2, 1.2, 1.2)  # Table 2
     k12: tuple[float, ...] = (0.2, 0.2, 0.2)  # Table 2
     m1: tuple[float, ...] = (10.0, 10.0, 10.0)  # Table 2 m_eta11
@@ -489,7 +488,29 @@ class QuadrotorNFTBS:
     def output(
         self, t: Array, z: NFTBSState, y: QuadrotorMeasurement, ref: QuadrotorReference
     ) -> tuple[Array, dict[str, Array]]:
+        return self._output(self._law(z, y, ref), z)
+
+    def derivative(
+        self,
+        t: Array,
+        z: NFTBSState,
+        y: QuadrotorMeasurement,
+        ref: QuadrotorReference,
+        u_applied: Array,
+    ) -> NFTBSState:
+        """Eq. 11, 15, 18, 19, 23, 26. Uses the commanded (nominally saturated) inputs, never
+        ``u_applied``: the controller does not know E (the failure is in Delta)."""
+        return self._rate(self._law(z, y, ref), z, y)
+
+    def output_and_rate(
+        self, t: Array, z: NFTBSState, y: QuadrotorMeasurement, ref: QuadrotorReference
+    ) -> tuple[Array, dict[str, Array], Any]:
+        """output and derivative from one evaluation of the law (see the loop)."""
         k = self._law(z, y, ref)
+        u, signals = self._output(k, z)
+        return u, signals, lambda u_applied: self._rate(k, z, y)
+
+    def _output(self, k: dict, z: NFTBSState) -> tuple[Array, dict[str, Array]]:
         u = jnp.concatenate([k["u_f_cmd"][None], k["tau"]])
         signals = {
             name: k[name]
@@ -512,17 +533,7 @@ class QuadrotorNFTBS:
         )
         return u, signals
 
-    def derivative(
-        self,
-        t: Array,
-        z: NFTBSState,
-        y: QuadrotorMeasurement,
-        ref: QuadrotorReference,
-        u_applied: Array,
-    ) -> NFTBSState:
-        """Eq. 11, 15, 18, 19, 23, 26. Uses the commanded (nominally saturated) inputs, never
-        ``u_applied``: the controller does not know E (the failure is in Delta)."""
-        k = self._law(z, y, ref)
+    def _rate(self, k: dict, z: NFTBSState, y: QuadrotorMeasurement) -> NFTBSState:
         ge, gr = self.eta, self.rho
         zeros = jnp.zeros(3)
         if self._implicit:  # the loop's Euler step lands on the states at this sample

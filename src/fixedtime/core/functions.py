@@ -14,12 +14,27 @@ from jax import Array
 from jax.typing import ArrayLike
 
 
+def _static_pow(base: Array, a: float) -> Array | None:
+    """base**a by multiplications and one sqrt when a is a Python multiple of 1/2 in
+    (0, 8] (exp/log-free: the common exponents 1/2, 3/2, 2 of the papers); else None."""
+    twice = 2.0 * a
+    if not (0.0 < a <= 8.0 and twice == int(twice)):
+        return None
+    whole, half = divmod(int(twice), 2)
+    out = base**whole if whole else None  # integer powers lower to multiplications
+    if half:
+        root = jnp.sqrt(base)
+        out = root if out is None else out * root
+    return out
+
+
 def _safe_pow_abs(x: Array, a: ArrayLike) -> Array:
     """|x|**a with value 0 and gradient 0 at x = 0 (the double-where pattern)."""
     ax = jnp.abs(x)
     zero = ax == 0
     safe = jnp.where(zero, 1.0, ax)
-    return jnp.where(zero, 0.0, safe**a)
+    fast = _static_pow(safe, a) if isinstance(a, (int, float)) else None
+    return jnp.where(zero, 0.0, safe**a if fast is None else fast)
 
 
 def sig(x: ArrayLike, a: ArrayLike) -> Array:

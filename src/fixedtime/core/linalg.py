@@ -84,3 +84,19 @@ def inv2(A: Array) -> Array:
         -2,
     )
     return adj / det[..., None, None]
+
+
+def inv3(A: Array) -> Array:
+    """Inverse of a general 3x3 matrix by its adjugate (element-wise: cheap under vmap)."""
+    a = [[A[..., i, j] for j in range(3)] for i in range(3)]
+    cof = [
+        [
+            a[(i + 1) % 3][(j + 1) % 3] * a[(i + 2) % 3][(j + 2) % 3]
+            - a[(i + 1) % 3][(j + 2) % 3] * a[(i + 2) % 3][(j + 1) % 3]
+            for j in range(3)
+        ]
+        for i in range(3)
+    ]
+    det = a[0][0] * cof[0][0] + a[0][1] * cof[0][1] + a[0][2] * cof[0][2]
+    adj = jnp.stack([jnp.stack([cof[j][i] for j in range(3)], -1) for i in range(3)], -2)
+    return adj / det[..., None, None]

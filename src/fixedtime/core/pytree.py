@@ -64,5 +64,9 @@ def replace(obj: T, **changes: Any) -> T:
 def stack(items: list[T]) -> T:
     """Stack a list of same-structure pytrees along a new leading (trial) axis."""
     import jax.numpy as jnp
+    import numpy as np
 
-    return jax.tree_util.tree_map(lambda *xs: jnp.stack([jnp.asarray(x) for x in xs]), *items)
+    # on the host first: one device array per leaf, not one per leaf and item
+    return jax.tree_util.tree_map(
+        lambda *xs: jnp.asarray(np.stack([np.asarray(x) for x in xs])), *items
+    )

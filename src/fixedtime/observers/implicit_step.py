@@ -31,7 +31,7 @@ from jax.typing import ArrayLike
 
 __all__ = ["implicit_injection"]
 
-NEWTON_ITERATIONS = 12  # from the upper bound; the residual is at rounding level (tested)
+NEWTON_ITERATIONS = 6  # from the upper bound: rounding level after 5 over c in 1e-8..1e5 (tested)
 
 
 def implicit_injection(
@@ -51,7 +51,8 @@ def implicit_injection(
     a4 = 1.5 * ts**2 * k2 * mu**2
     # each term alone reaching t bounds the root from above
     u = jnp.minimum(
-        jnp.minimum(t / a1, jnp.sqrt(t / a2)), jnp.minimum(jnp.cbrt(t / a3), (t / a4) ** 0.25)
+        jnp.minimum(t / a1, jnp.sqrt(t / a2)),
+        jnp.minimum(jnp.cbrt(t / a3), jnp.sqrt(jnp.sqrt(t / a4))),
     )
     for _ in range(NEWTON_ITERATIONS):
         p = (((a4 * u + a3) * u + a2) * u + a1) * u

@@ -36,6 +36,7 @@ from jax.typing import ArrayLike
 
 from fixedtime.core.blocks import SignalInfo, Signals
 from fixedtime.core.functions import sat
+from fixedtime.core.linalg import inv3
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import require
 from fixedtime.plants.actuators import Actuator, is_concrete
@@ -272,7 +273,7 @@ def quadrotor_dynamics(
     acc = acc + jnp.asarray(w.d_eta) / m
     rho_dot = euler_rate_matrix(rho) @ omega
     torque = -params.k_r * omega - jnp.cross(omega, J @ omega) + jnp.asarray(w.d_rho) + tau
-    omega_dot = jnp.linalg.solve(J, torque)
+    omega_dot = inv3(J) @ torque
     return jnp.concatenate([v, acc, rho_dot, omega_dot])
 
 
@@ -284,8 +285,9 @@ def rotational_terms(x: ArrayLike, params: QuadrotorParams) -> tuple[Array, Arra
     J = params.inertia
     W = euler_rate_matrix(rho)
     Wdot = euler_rate_matrix_dot(rho, W @ omega)
-    f_rho = -jnp.linalg.solve(J, params.k_r * omega + jnp.cross(omega, J @ omega))
-    B = W @ jnp.linalg.inv(J)
+    J_inv = inv3(J)
+    f_rho = -J_inv @ (params.k_r * omega + jnp.cross(omega, J @ omega))
+    B = W @ J_inv
     return Wdot @ omega + W @ f_rho, B
 
 

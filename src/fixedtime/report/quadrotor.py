@@ -3,7 +3,8 @@
 Every table is written as CSV with columns ``metric, controller, ours, published, ratio``
 (ratio = ours / published). Claims are stated in the paper's words and decided by our
 numbers; where ours differ, the note says why (our references, disturbances, baseline
-gains and the 1 kHz control rate are gap-filling choices, none tuned to a published number).
+gains and differentiator/observer gains are gap-filling choices, none tuned to a published
+number).
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ TABLE4_PUBLISHED = {
     "e_psi3_avg [deg^2]": [711.16298, 586.32013, 0.00994, 4.05917e-6, 3.08465e-6],
 }
 _WHY = (
-    "our references, Fig. 3 disturbance amplitudes, baseline gains and the 1 kHz rate are "
+    "our references, Fig. 3 disturbance amplitudes, baseline gains and TD/observer gains are "
     "gap-filling choices (docs/assumptions.md); no number is tuned to match"
 )
 
@@ -272,19 +273,32 @@ def tracking_claims(
     return claims
 
 
-def _rate_run(out: Path, tag: str, over: dict) -> dict[str, object]:
-    r = run("quadrotor/table3", "ftdob-nftbs", over, out / "runs" / f"table3-200Hz-{tag}", False)
+def rate_row(tag: str, r: RunResult) -> dict[str, object]:
+    """One row of the discretisation table: completion, Table 3 errors, attitude chatter."""
     ds = r.dataset
     w = ds.sel(time=slice(6.0, 9.0))
-    p = _metric(r, "e_p_avg", "5-10 s")
+    p2, p3 = (_metric(r, "e_p_avg", win) for win in ("5-10 s", "10-20 s"))
     return {
         "configuration": tag,
         "exit": str(ds.exit_status.values),
         "stop time [s]": float(ds.stop_time.values),
-        "e_p2_avg [m^2]": float(p[0]) if p.size else np.nan,
+        "e_p2_avg [m^2]": float(p2[0]) if p2.size else np.nan,
+        "e_p3_avg [m^2]": float(p3[0]) if p3.size else np.nan,
         "std roll error 6-9 s [rad]": float(w.e_rho.isel(e_rho_component=0).std()),
         "std tau_1 6-9 s [N m]": float(w.u.isel(u_component=1).std()),
     }
+
+
+_KHZ = {"control_dt": 1e-3, "dt": 1e-3}
+_EXPLICIT = {"ftdob-nftbs.discretisation": "explicit"}
+_R2_2000 = {"ftdob-nftbs.td_rho": (60.0, 2000.0, 1.0)}
+RATE_CONFIGS = {  # FTDOB-NFTBS on quadrotor/table3, Table 2 gains throughout
+    "200 Hz, explicit Euler": _EXPLICIT,
+    "200 Hz, explicit Euler, td_rho r2 = 2000": {**_EXPLICIT, **_R2_2000},
+    "200 Hz, implicit, td_rho r2 = 2000": _R2_2000,
+    "1 kHz, implicit": _KHZ,
+    "1 kHz, explicit Euler, td_rho r2 = 2000": {**_KHZ, **_EXPLICIT, **_R2_2000},
+}
 
 
 # ----------------------------------------------------------------------------- entry point
@@ -358,8 +372,8 @@ def reproduce(out_dir: Path) -> Summary:
             20.37 / 5.45,
             bool(eps[3] > 1.5 * eps[:3].max()),
             "x (case 4 / max of cases 1-3)",
-            "decided by > 1.5; our yaw loop sees no input oscillation from xi_eta1 at 1 kHz "
-            "(Fig. 4): the paper's Fig. 4d oscillation is not reproduced",
+            "decided by > 1.5; our yaw loop sees no input oscillation from xi_eta1 (Fig. 4): "
+            "the paper's Fig. 4d oscillation is not reproduced",
         ),
     ]
     # Fig. 6
@@ -415,51 +429,47 @@ def reproduce(out_dir: Path) -> Summary:
             "N",
         )
     )
-    # the paper's 200 Hz
-    rates = pd.DataFrame(
-        [
-            _rate_run(out, "default gains", {"control_dt": 0.005}),
-            _rate_run(
-                out,
-                "retuned TDs",
-                {
-                    "control_dt": 0.005,
-                    "ftdob-nftbs.td_eta": (2.0, 4.0, 1.0),
-                    "ftdob-nftbs.td_att": (1e-3, 1e-3, 1e-3),
-                    "ftdob-nftbs.td_rho": (40.0, 1000.0, 0.3),
-                },
-            ),
-        ]
-    )
-    w = t3["ftdob-nftbs"].dataset.sel(time=slice(6.0, 9.0))
-    ref_row = {
-        "configuration": "1 kHz default (reference)",
-        "exit": str(t3["ftdob-nftbs"].dataset.exit_status.values),
-        "stop time [s]": float(t3["ftdob-nftbs"].dataset.stop_time.values),
-        "e_p2_avg [m^2]": _num(tab3, "e_p2_avg [m^2]", "FTDOB-NFTBS"),
-        "std roll error 6-9 s [rad]": float(w.e_rho.isel(e_rho_component=0).std()),
-        "std tau_1 6-9 s [N m]": float(w.u.isel(u_component=1).std()),
-    }
-    rates = pd.concat([pd.DataFrame([ref_row]), rates], ignore_index=True)
+    # the paper's 200 Hz, and what the discretisation does there
+    rows = [rate_row("200 Hz, implicit (default)", t3["ftdob-nftbs"])]
+    for tag, over in RATE_CONFIGS.items():
+        slug = tag.replace(" ", "").replace(",", "-").replace("=", "")
+        rows.append(rate_row(tag, run("quadrotor/table3", "ftdob-nftbs", over, rdir / slug, False)))
+    rates = pd.DataFrame(rows)
     rates.to_csv(out / "rate_200Hz.csv", index=False)
+    quiet = rows[0]["std tau_1 6-9 s [N m]"]
+    claims.append(
+        Claim(
+            "The closed loop runs at the paper's 200 Hz with Table 2 gains",
+            "Sec. 4",
+            quiet,
+            "runs (no chattering is reported)",
+            bool(rows[0]["exit"] == "completed" and quiet < 0.05),
+            "N m (std of tau_1, 6-9 s, table3 FTDOB-NFTBS)",
+            "decided by completion and std < 0.05 N m; with our implicit Euler steps of the "
+            "TDs/FTDOs; forward Euler: " + ", ".join(
+                f"{r['configuration']}: {r['exit']} at {r['stop time [s]']:.2f} s"
+                for r in rows[1:3]
+            ),
+        )
+    )
     claims_frame(claims).to_csv(out / "claims.csv", index=False)
 
     doc = Document("Reproduction: FTDOB-NFTBS for quadrotors with saturation and failure")
     doc.text(
         f"Paper: {PAPER}. Scenarios quadrotor/table1, quadrotor/fig6, quadrotor/table3, "
         "quadrotor/table4; controllers PID, FTPD, BC (bs), NFTBS, FTDOB-NFTBS. Sampled-data "
-        "loop: plant RK4 at 1 ms, controller Euler at control_dt = 1 ms (1 kHz). The paper "
-        "runs at 200 Hz; with Table 2's gains our loop diverges there (default TD and observer "
-        "gains) or falls into an attitude limit cycle (every retuning we tried), see the "
-        "200 Hz section. Gap-filling choices: docs/assumptions.md. " + _WHY + "."
+        "loop at the paper's 200 Hz: plant RK4 at 5 ms, controller, observers and "
+        "differentiators once per 5 ms, the observers and differentiators by an implicit "
+        "(backward) Euler step (forward Euler diverges there, see the last section). "
+        "Gap-filling choices: docs/assumptions.md. " + _WHY + "."
     )
     doc.heading("Claims")
     doc.table(claims_frame(claims))
     doc.heading("Table 1: effect of xi_eta1 (NFTBS without observer)")
     doc.table(tab1)
     doc.text(
-        "Our errors are 1-2 orders below the published ones: our Fig. 3 disturbance "
-        "amplitudes are ours (the paper prints none) and we run at 1 kHz."
+        "Our errors are orders below the published ones: the Fig. 3 disturbance "
+        "amplitudes are ours (the paper prints none)."
     )
     for f, cap in (("fig3.png", "Fig. 3"), ("fig4.png", "Fig. 4"), ("fig5.png", "Fig. 5")):
         doc.image(f, cap)
@@ -472,22 +482,19 @@ def reproduce(out_dir: Path) -> Summary:
     doc.heading("Table 4: fixed-point tracking, 50 % failure at 10 s")
     doc.table(tab4)
     doc.text(
-        "Our step reference (references.quadrotor.QuadrotorStepReference defaults) jumps "
-        "2.4 m at t = 5 s, the start of the 5-10 s window, so e_p2 and e_psi2 are dominated "
-        "by that transient for every controller; the paper's e_p2 of 1e-5 m^2 for NFTBS "
-        "implies no step inside its window. The step times are a reference choice, not a "
-        "controller property."
+        "Set points (ours, keys step_times/step_positions/step_yaws): steps at 0, 2.5, 13 "
+        "and 16.5 s, so the 5-10 s window holds none (the paper's e_p2 of 1e-5 m^2 for NFTBS "
+        "implies none in its window) and two follow the 10 s failure."
     )
     for f in ("fig10.png", "fig11.png", "fig12.png"):
         doc.image(f, f.split(".")[0])
-    doc.heading("The paper's 200 Hz")
+    doc.heading("The paper's 200 Hz and the discretisation")
     doc.text(
-        "FTDOB-NFTBS on quadrotor/table3 at control_dt = 5 ms, Table 2 gains unchanged. "
-        "With our default differentiator/observer gains the trial stops within 0.2 s. With "
-        "the best retuning we found (slower translational and attitude-rate TDs) it "
-        "completes, but the roll/pitch loop sits in a limit cycle (roll-error and torque "
-        "standard deviations below), so we do not call it working. The 1 kHz row is the "
-        "reference."
+        "FTDOB-NFTBS on quadrotor/table3, Table 2 gains unchanged. Forward Euler of the "
+        "sign-based TDs and FTDOs (the literal reading of Sec. 4) goes non-finite within "
+        "0.1 s at 200 Hz. With the implicit Euler step and td_rho r2 = 1e6 (both ours) the "
+        "loop is quiet; with r2 = 2000 it falls into a roll/pitch limit cycle. The 1 kHz rows "
+        "show how much the rate itself matters."
     )
     doc.table(rates)
     assert all(p.exists() for p in figures.values())

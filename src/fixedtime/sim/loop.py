@@ -27,7 +27,9 @@ from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jax import Array
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import ParameterError, require
@@ -135,18 +137,33 @@ class SimOutput(NamedTuple):
     final_state: tuple  # (x, z, r) at stop_time: a checkpoint to continue from
 
 
+def controller_output_and_rate(
+    controller: Any, t: Array, z: Any, y: Any, ref: Any
+) -> tuple[Array, dict, Callable[[Array], Any]]:
+    """(u, signals, rate) with rate(u_applied) = controller.derivative(t, z, y, ref, u_applied).
+
+    A controller may define ``output_and_rate`` to share the work of its law between the
+    two (XLA does not merge the two traces); the result must equal this default.
+    """
+    own = getattr(controller, "output_and_rate", None)
+    if own is not None:
+        return own(t, z, y, ref)
+    u, signals = controller.output(t, z, y, ref)
+    return u, signals, lambda ua: controller.derivative(t, z, y, ref, ua)
+
+
 def _evaluate(loop: ClosedLoop, t: Array, x: Array, z: Any, r: Any):
     w = loop.disturbance(t)
     y = loop.plant.measure(t, x, w)
     ref, ref_signals = loop.reference.output(t, r, y)
-    u, ctrl_signals = loop.controller.output(t, z, y, ref)
+    u, ctrl_signals, rate = controller_output_and_rate(loop.controller, t, z, y, ref)
     u_applied = loop.actuator(t, u)
-    return w, y, ref, u, u_applied, ref_signals, ctrl_signals
+    return w, y, ref, u, u_applied, ref_signals, ctrl_signals, lambda: rate(u_applied)
 
 
 def _log(loop: ClosedLoop, t: Array, state: tuple) -> dict[str, Array]:
     x, z, r = state
-    w, y, ref, u, ua, rs, cs = _evaluate(loop, t, x, z, r)
+    w, y, ref, u, ua, rs, cs, _ = _evaluate(loop, t, x, z, r)
     out = dict(loop.plant.signals(t, x, w))
     out.update(rs)
     out.update(cs)
@@ -162,10 +179,10 @@ def _log(loop: ClosedLoop, t: Array, state: tuple) -> dict[str, Array]:
 def _continuous_step(loop: ClosedLoop, cfg: SimConfig, t: Array, t1: Array, state: tuple):
     def field(tt, X):
         x, z, r = X
-        w, y, ref, u, ua, _, _ = _evaluate(loop, tt, x, z, r)
+        w, y, ref, u, ua, _, _, zdot = _evaluate(loop, tt, x, z, r)
         return (
             loop.plant.dynamics(tt, x, ua, w),
-            loop.controller.derivative(tt, z, y, ref, ua),
+            zdot(),
             loop.reference.derivative(tt, r, y),
         )
 
@@ -174,7 +191,7 @@ def _continuous_step(loop: ClosedLoop, cfg: SimConfig, t: Array, t1: Array, stat
 
 def _sampled_step(loop: ClosedLoop, cfg: SimConfig, t: Array, t1: Array, state: tuple):
     x, z, r = state
-    w, y, ref, u, ua, _, _ = _evaluate(loop, t, x, z, r)
+    w, y, ref, u, ua, _, _, zdot_fn = _evaluate(loop, t, x, z, r)
     h = (t1 - t) / cfg.substeps
 
     def plant_field(tt, xx):
@@ -187,7 +204,7 @@ def _sampled_step(loop: ClosedLoop, cfg: SimConfig, t: Array, t1: Array, state: 
 
     x1, _ = jax.lax.scan(sub, x, jnp.arange(cfg.substeps))
     Ts = t1 - t
-    zdot = loop.controller.derivative(t, z, y, ref, ua)
+    zdot = zdot_fn()
     rdot = loop.reference.derivative(t, r, y)
     z1 = jax.tree_util.tree_map(lambda a, b: a + Ts * b, z, zdot)
     r1 = jax.tree_util.tree_map(lambda a, b: a + Ts * b, r, rdot)
@@ -277,7 +294,25 @@ def simulate_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> SimOutput:
     x0s = jnp.asarray(x0s, dtype=float)
     require(x0s.ndim == 2, "x0s", "be a (trials, n_states) array")
     _check_state(loop=loops, x0=x0s[0])
-    return _simulate_batch_jit(loops, x0s, cfg)
+    n, devices = x0s.shape[0], jax.local_devices()
+    if len(devices) == 1 or n < len(devices):
+        return _simulate_batch_jit(loops, x0s, cfg)
+    # split the trials over the host devices (one per core): pad to a multiple by
+    # repeating the last trial, shard the trial axis, drop the padding afterwards
+    pad = -n % len(devices)
+    grow = lambda a: jnp.concatenate([a, jnp.repeat(a[-1:], pad, axis=0)])  # noqa: E731
+    loops, x0s = jax.tree_util.tree_map(grow, (loops, x0s))
+    shard = NamedSharding(Mesh(np.asarray(devices), ("trial",)), PartitionSpec("trial"))
+    out = _simulate_batch_jit(*jax.device_put((loops, x0s), shard), cfg)
+    if not pad:
+        return out
+    cut = lambda tree: jax.tree_util.tree_map(lambda a: a[:n], tree)  # noqa: E731
+    return out._replace(
+        signals=cut(out.signals),
+        status=out.status[:n],
+        stop_time=out.stop_time[:n],
+        final_state=cut(out.final_state),
+    )
 
 
 def output_shapes(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
