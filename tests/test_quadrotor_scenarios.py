@@ -100,3 +100,40 @@ def test_metrics_hook_table3_short():
     m = scenario_metrics(sc, ds, v)
     assert set(m.window) == {"5-10 s"}  # the 10-20 s window needs t_final >= 20
     assert np.isfinite(m.value).all()
+
+
+def test_derive_splits_inputs_and_logs_the_true_total_disturbance():
+    """thrust/torque as commanded and applied; d_true = Sec. 3's Delta (failure included)
+    next to d_hat; under a model error it is the true q'' minus the model's b."""
+    from fixedtime.observers.quadrotor_ftdo import (
+        true_rotational_disturbance,
+        true_translational_disturbance,
+    )
+    from fixedtime.plants.quadrotor import QuadrotorDisturbance
+    from fixedtime.scenarios.quadrotor import _plant_params, with_inputs_and_truth
+
+    sc, _, v, exp = prepare("quadrotor/table3", None, {"t_final": 10.5})
+    ds = with_inputs_and_truth(simulate_experiment(exp), v)
+    np.testing.assert_array_equal(ds.thrust.values, ds.u_applied.values[:, 0])
+    np.testing.assert_array_equal(ds.torque_cmd.values, ds.u.values[:, 1:4])
+    assert ds.thrust.attrs["units"] == "N" and ds.torque.attrs["units"] == "N m"
+    P = _plant_params(v)
+    for k in (50, 700, 1040):  # before and after the failure at 10 s
+        x = np.concatenate([ds[n].values[k] for n in ("position", "velocity", "euler", "omega")])
+        w = QuadrotorDisturbance(ds.d_eta.values[k], ds.d_rho.values[k])
+        ua, u = ds.u_applied.values[k], ds.u.values[k]
+        want_eta = true_translational_disturbance(x, ua, ds.u_bar_eta.values[k], w, P)
+        want_rho = true_rotational_disturbance(x, ua, u, w, P)
+        np.testing.assert_allclose(ds.d_true_eta.values[k], want_eta, atol=1e-9)
+        np.testing.assert_allclose(ds.d_true_rho.values[k], want_rho, atol=1e-7)
+    after = ds.time.values >= 10.3
+    truth = ds.d_true_eta.values[after]
+    err = ds.d_hat_eta.values[after] - truth
+    assert np.sqrt(np.mean(np.sum(err**2, axis=1))) < 0.1 * np.abs(truth).max()
+    # a 10 % heavier vehicle than the model, no disturbance: the thrust buys 10 % less
+    # acceleration than the model says, Delta_z = -0.1 (g + z''), mean -0.981 m/s^2
+    over = {"t_final": 5.0, "mass_scale": 1.1, "disturbance": "none"}
+    _, _, v2, exp2 = prepare("quadrotor/table3", None, over)
+    ds2 = with_inputs_and_truth(simulate_experiment(exp2), v2)
+    late = ds2.time.values >= 2.0
+    np.testing.assert_allclose(ds2.d_true_eta.values[late, 2].mean(), -0.981, rtol=0.02)

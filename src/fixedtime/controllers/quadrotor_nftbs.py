@@ -37,10 +37,14 @@ rates rho_d' of the attitude commands phi_d, theta_d are not given in the paper;
 what a thrust vector can realise (a_z + g >= min_vertical, tilt <= max_tilt) before eq. 2;
 the difference is part of du like eq. 3's saturation.
 
-Sampling: tested in the sampled-data loop at control_dt = 1 ms (``sample_time`` must equal
-it; it only sets the implicit step of xi). At the paper's 200 Hz our implementation with
-Table 2 gains does not work (see the assumptions file for what was measured). All
-gap-filling choices: docs/assumptions.md (quadrotor_controllers).
+Sampling (Sec. 4: 200 Hz, controller states by Euler): ``sample_time`` must equal the
+loop's control_dt. With ``discretisation="implicit"`` (default) the TDs and FTDOs take the
+implicit Euler step to each sample (:mod:`fixedtime.observers.implicit_step`): they are
+corrected with the current sample before the law uses them, and the loop's Euler update
+lands on the stepped states. ``"explicit"`` is forward Euler of eq. 11-23 (it diverges at
+200 Hz with Table 2 gains). xi always takes a linearly implicit step. With
+``sample_time=None`` the blocks are continuous-time (any integrator). All gap-filling
+choices: docs/assumptions.md (quadrotor_controllers).
 """
 
 from __future__ import annotations

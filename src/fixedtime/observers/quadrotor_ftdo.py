@@ -57,7 +57,11 @@ from fixedtime.plants.actuators import is_concrete
 from fixedtime.plants.quadrotor import (
     QuadrotorDisturbance,
     QuadrotorParams,
+    euler_rate_matrix,
+    euler_rate_matrix_dot,
+    quadrotor_dynamics,
     rotational_lumped_disturbance,
+    rotational_terms,
     translational_lumped_disturbance,
 )
 
@@ -275,14 +279,23 @@ def true_rotational_disturbance(
 
 
 def total_disturbances_from_log(
-    signals: dict[str, Any], params: QuadrotorParams
+    signals: dict[str, Any], plant: QuadrotorParams, model: QuadrotorParams | None = None
 ) -> tuple[Array, Array]:
     """(Delta_eta, Delta_rho) true, per logged sample, from a closed-loop log.
+
+    By the observers' own definition q'' = b + Delta (eq. 5, 7, 11, 19): the true plant's
+    accelerations (``plant``, with u_applied and the logged d) minus the known part b that
+    the controller computes with its ``model`` (default: the plant),
+    b_eta = u_bar_eta - g e3 - (k_t/m) eta' and b_rho = A_rho + B_rho sat(tau). With
+    model = plant this is Sec. 3's Delta (failure included, tested against
+    :func:`true_translational_disturbance` / :func:`true_rotational_disturbance`); under a
+    model error (Monte Carlo mass and J) it also holds that mismatch, which the FTDO sees.
 
     Needs the plant signals (position, velocity, euler, omega, d_eta, d_rho), ``u`` and
     ``u_applied`` (logged by the simulator) and the controller's ``u_bar_eta``. Works on
     any leading axes (time, trial); NaN samples (stopped trials) stay NaN.
     """
+    model = plant if model is None else model
     pos = jnp.asarray(signals["position"])
     lead = pos.shape[:-1]
     x = jnp.concatenate(
@@ -293,13 +306,19 @@ def total_disturbances_from_log(
     ub = jnp.asarray(signals["u_bar_eta"]).reshape(-1, 3)
     de = jnp.asarray(signals["d_eta"]).reshape(-1, 3)
     dr = jnp.asarray(signals["d_rho"]).reshape(-1, 3)
-
-    def one(xi, ui, uai, ubi, dei, dri):
-        w = QuadrotorDisturbance(d_eta=dei, d_rho=dri)
-        return (
-            true_translational_disturbance(xi, uai, ubi, w, params),
-            true_rotational_disturbance(xi, uai, ui, w, params),
-        )
-
-    d_eta, d_rho = jax.vmap(one)(x, u, ua, ub, de, dr)
+    d_eta, d_rho = _total_batch(plant, model, x, u, ua, ub, de, dr)
     return d_eta.reshape(*lead, 3), d_rho.reshape(*lead, 3)
+
+
+def _total_one(plant, model, x, u, ua, u_bar, d_eta, d_rho):
+    xdot = quadrotor_dynamics(0.0, x, ua, QuadrotorDisturbance(d_eta, d_rho), plant)
+    b_eta = u_bar - model.g * jnp.asarray((0.0, 0.0, 1.0)) - (model.k_t / model.m) * x[3:6]
+    rho, omega = x[6:9], x[9:12]
+    W = euler_rate_matrix(rho)
+    rho_ddot = euler_rate_matrix_dot(rho, W @ omega) @ omega + W @ xdot[9:12]
+    A_rho, B_rho = rotational_terms(x, model)
+    b_rho = A_rho + B_rho @ sat(u[1:4], jnp.asarray(model.tau_max))
+    return xdot[3:6] - b_eta, rho_ddot - b_rho
+
+
+_total_batch = jax.jit(jax.vmap(_total_one, in_axes=(None, None, 0, 0, 0, 0, 0, 0)))

@@ -125,9 +125,10 @@ class QuadrotorStepReference:
 
     Derivatives are zero (steps are smoothed by the controllers' tracking differentiators,
     eq. 15). A single waypoint is a fixed-point (hover) reference. Defaults (ours): four
-    points 1-2 m apart with yaw steps, switching at 0, 2.5, 13, 16.5 s: the 5-10 s window
-    of eq. 31 holds no step (as Table 4's e_p2 ~ 1e-5 m^2 implies), two steps follow the
-    10 s failure, and every step has at least 2.5 s (the paper's "within 2 s") to settle.
+    points 1-2 m apart switching at 0, 2.5, 13, 16.5 s, and one yaw step (at 2.5 s): the
+    5-10 s window of eq. 31 holds no step (as Table 4's e_p2 ~ 1e-5 m^2 implies), two
+    position steps follow the 10 s failure (Table 4's e_psi3 ~ 4e-6 deg^2 rules out yaw
+    steps there), and every step has at least 2.5 s (the paper's "within 2 s") to settle.
     """
 
     times: tuple[float, ...] = (0.0, 2.5, 13.0, 16.5)  # s
@@ -137,7 +138,7 @@ class QuadrotorStepReference:
         (-1.0, -1.0, 1.0),
         (1.0, -1.0, 2.0),
     )  # m
-    yaws: tuple[float, ...] = (0.0, 0.5, -0.5, 0.0)  # rad
+    yaws: tuple[float, ...] = (0.0, 0.5, 0.5, 0.5)  # rad: one yaw step, at 2.5 s
 
     def __post_init__(self) -> None:
         if not is_concrete(self):

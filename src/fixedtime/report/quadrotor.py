@@ -19,7 +19,6 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from fixedtime.observers.quadrotor_ftdo import total_disturbances_from_log  # noqa: E402
 from fixedtime.report.document import Document  # noqa: E402
 from fixedtime.report.reproduce import Claim, Summary, claims_frame  # noqa: E402
 from fixedtime.runner import RunResult, run  # noqa: E402
@@ -329,8 +328,8 @@ def reproduce(out_dir: Path) -> Summary:
     cases1 = {f"case {k + 1}": t1.dataset.isel(trial=k) for k in range(4)}
     d3 = {LABEL[c]: r.dataset for c, r in t3.items()}
     d4 = {LABEL[c]: r.dataset for c, r in t4.items()}
-    dt3 = np.asarray(total_disturbances_from_log(dict(t3["ftdob-nftbs"].dataset), model)[0])
-    dt4 = np.asarray(total_disturbances_from_log(dict(t4["ftdob-nftbs"].dataset), model)[0])
+    dt3 = t3["ftdob-nftbs"].dataset.d_true_eta.values  # the scenarios' derive hook
+    dt4 = t4["ftdob-nftbs"].dataset.d_true_eta.values
     figures = {
         "fig3.png": figure_disturbance(t3["ftdob-nftbs"].dataset, out / "fig3.png"),
         "fig4.png": figure_inputs(cases1, limits, out / "fig4.png", "Fig. 4: inputs, Table 1"),
@@ -412,7 +411,7 @@ def reproduce(out_dir: Path) -> Summary:
                 "m/s^2 (RMS of z_eta3 - Delta_eta, t >= 10.5 s)",
                 f"failure step of Delta_z {ob['jump_z']:.3g} m/s^2; |error_z| < 0.5 m/s^2 "
                 f"for good {ob['t_back_z']:.3f} s after the failure; decided by RMS < 20 % "
-                "of the step. Case 2 includes the reference steps at 12 and 16 s, where "
+                "of the step. Case 2 includes the reference steps at 13 and 16.5 s, where "
                 f"Delta spikes with the attitude lag (median |error| {ob['median_after']:.3g})",
             )
         )
@@ -446,7 +445,8 @@ def reproduce(out_dir: Path) -> Summary:
             bool(rows[0]["exit"] == "completed" and quiet < 0.05),
             "N m (std of tau_1, 6-9 s, table3 FTDOB-NFTBS)",
             "decided by completion and std < 0.05 N m; with our implicit Euler steps of the "
-            "TDs/FTDOs; forward Euler: " + ", ".join(
+            "TDs/FTDOs; forward Euler: "
+            + ", ".join(
                 f"{r['configuration']}: {r['exit']} at {r['stop time [s]']:.2f} s"
                 for r in rows[1:3]
             ),
@@ -483,8 +483,10 @@ def reproduce(out_dir: Path) -> Summary:
     doc.table(tab4)
     doc.text(
         "Set points (ours, keys step_times/step_positions/step_yaws): steps at 0, 2.5, 13 "
-        "and 16.5 s, so the 5-10 s window holds none (the paper's e_p2 of 1e-5 m^2 for NFTBS "
-        "implies none in its window) and two follow the 10 s failure."
+        "and 16.5 s with the one yaw step at 2.5 s, so the 5-10 s window holds none (the "
+        "paper's e_p2 of 1e-5 m^2 for NFTBS implies none in its window) and two position "
+        "steps of 2.2 m follow the 10 s failure. Both NFTBS variants share those step "
+        "transients, which is why FTDOB-NFTBS's e_p3 is not under half of NFTBS's here."
     )
     for f in ("fig10.png", "fig11.png", "fig12.png"):
         doc.image(f, f.split(".")[0])

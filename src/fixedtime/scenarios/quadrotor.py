@@ -9,10 +9,12 @@
 * ``quadrotor/table4``: fixed-point tracking with sudden reference changes, same failure
   (Sec. 4.3 Case 2, Figs. 10-12, Table 4).
 
-Sampled-data mode (Sec. 4): plant RK4 with step ``dt``, controller states Euler once per
-``control_dt``. The paper's 200 Hz (control_dt = 5 ms) is a key; the default is 1 kHz
-because with Table 2's gains our loop falls into an attitude limit cycle or diverges at
-200 Hz (docs/assumptions.md (quadrotor_scenarios)). Table 1 and Fig. 6 run one case
+Sampled-data mode (Sec. 4): plant RK4 with step ``dt``, controller states stepped once
+per ``control_dt``, both 5 ms (the paper's 200 Hz); the NFTBS differentiators and
+observers take an implicit Euler step (key ``discretisation``; forward Euler diverges at
+200 Hz, docs/assumptions.md (quadrotor_controllers)). The ``derive`` hook adds
+``thrust``/``torque`` (commanded and applied) and the true total disturbances
+``d_true_eta``/``d_true_rho`` beside the FTDO's ``d_hat_*``. Table 1 and Fig. 6 run one case
 (``case``) or all four batched with vmap (``case=all``). Every key is settable with
 ``--set KEY=VALUE``; ``fixedtime params ID`` lists them.
 """
@@ -37,6 +39,7 @@ from fixedtime.controllers.quadrotor_baselines import (
 from fixedtime.controllers.quadrotor_nftbs import QuadrotorNFTBS
 from fixedtime.core.pytree import stack
 from fixedtime.disturbances.quadrotor import QuadrotorFig3Disturbance, no_disturbance
+from fixedtime.observers.quadrotor_ftdo import total_disturbances_from_log
 from fixedtime.observers.tracking_differentiator import FixedTimeTD
 from fixedtime.plants.quadrotor import Quadrotor, QuadrotorParams, quadrotor_actuator
 from fixedtime.references.quadrotor import (
@@ -374,6 +377,52 @@ def _metrics_fig6(ds: Any, v: Mapping[str, Any]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def with_inputs_and_truth(ds: Any, v: Mapping[str, Any]) -> Any:
+    """``ds`` with the inputs split by name and, for the NFTBS controllers, the true total
+    disturbances beside the FTDO estimates (Sec. 3; Figs. 7, 10):
+
+    * ``thrust_cmd`` / ``thrust`` (N): u_f as commanded and as applied (E sat(u_f));
+    * ``torque_cmd`` / ``torque`` (N m): tau as commanded and as applied;
+    * ``d_true_eta`` (m/s^2) and ``d_true_rho`` (rad/s^2): Delta_eta and Delta_rho of the
+      true plant against the controller's model, next to ``d_hat_eta`` / ``d_hat_rho``.
+    """
+    u, ua = ds["u"], ds["u_applied"]
+    out = ds.assign(
+        thrust_cmd=u.isel(u_component=0, drop=True),
+        thrust=ua.isel(u_applied_component=0, drop=True),
+        torque_cmd=u.isel(u_component=slice(1, 4)).rename(u_component="torque_component"),
+        torque=ua.isel(u_applied_component=slice(1, 4)).rename(
+            u_applied_component="torque_component"
+        ),
+    )
+    out = out.assign_coords(torque_component=["tau_x", "tau_y", "tau_z"])
+    for name, unit, what in (
+        ("thrust_cmd", "N", "u_f commanded"),
+        ("thrust", "N", "u_f applied, E sat(u_f)"),
+        ("torque_cmd", "N m", "tau commanded"),
+        ("torque", "N m", "tau applied, E sat(tau)"),
+    ):
+        out[name].attrs.update(units=unit, long_name=what)
+    if "u_bar_eta" not in ds:
+        return out
+    d_eta, d_rho = total_disturbances_from_log(
+        {k: ds[k].values for k in _TRUTH_INPUTS}, _plant_params(v), _model_params(v)
+    )
+    lead = ds["position"].dims[:-1]
+    out = out.assign(
+        d_true_eta=((*lead, "d_hat_eta_component"), np.asarray(d_eta)),
+        d_true_rho=((*lead, "d_hat_rho_component"), np.asarray(d_rho)),
+    )
+    out["d_true_eta"].attrs.update(units="m/s^2", long_name="true Delta_eta (Sec. 3.1)")
+    out["d_true_rho"].attrs.update(units="rad/s^2", long_name="true Delta_rho (Sec. 3.2)")
+    return out
+
+
+_TRUTH_INPUTS = (
+    "position", "velocity", "euler", "omega", "d_eta", "d_rho", "u", "u_applied", "u_bar_eta",
+)  # fmt: skip
+
+
 # ----------------------------------------------------------------------------- scenarios
 _ALL5 = ("pid", "ftpd", "bs", "nftbs", "ftdob-nftbs")
 _STEP = QuadrotorStepReference()
@@ -395,6 +444,7 @@ TABLE1 = register_scenario(
         context=_context,
         metrics=_metrics_table1,
         sample=_sample,
+        derive=with_inputs_and_truth,
     )
 )
 FIG6 = register_scenario(
@@ -417,6 +467,7 @@ FIG6 = register_scenario(
         context=_context,
         metrics=_metrics_fig6,
         sample=_sample,
+        derive=with_inputs_and_truth,
     )
 )
 TABLE3 = register_scenario(
@@ -432,6 +483,7 @@ TABLE3 = register_scenario(
         context=_context,
         metrics=_metrics_table34,
         sample=_sample,
+        derive=with_inputs_and_truth,
     )
 )
 TABLE4 = register_scenario(
@@ -453,5 +505,6 @@ TABLE4 = register_scenario(
         context=_context,
         metrics=_metrics_table34,
         sample=_sample,
+        derive=with_inputs_and_truth,
     )
 )
