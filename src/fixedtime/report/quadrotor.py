@@ -461,7 +461,9 @@ def reproduce(out_dir: Path) -> Summary:
         "loop at the paper's 200 Hz: plant RK4 at 5 ms, controller, observers and "
         "differentiators once per 5 ms, the observers and differentiators by an implicit "
         "(backward) Euler step (forward Euler diverges there, see the last section). "
-        "Gap-filling choices: docs/assumptions.md. " + _WHY + "."
+        + _WHY[0].upper()
+        + _WHY[1:]
+        + "."
     )
     doc.heading("Claims")
     doc.table(claims_frame(claims))
@@ -493,10 +495,11 @@ def reproduce(out_dir: Path) -> Summary:
     doc.heading("The paper's 200 Hz and the discretisation")
     doc.text(
         "FTDOB-NFTBS on quadrotor/table3, Table 2 gains unchanged. Forward Euler of the "
-        "sign-based TDs and FTDOs (the literal reading of Sec. 4) goes non-finite within "
-        "0.1 s at 200 Hz. With the implicit Euler step and td_rho r2 = 1e6 (both ours) the "
-        "loop is quiet; with r2 = 2000 it falls into a roll/pitch limit cycle. The 1 kHz rows "
-        "show how much the rate itself matters."
+        "sign-based TDs and FTDOs (the literal reading of Sec. 4) stops the trial within "
+        "0.1 s at 200 Hz (roll reaches pi/2, or the state goes non-finite). With the "
+        "implicit Euler step and td_rho r2 = 1e6 (both ours) the loop is quiet; with "
+        "r2 = 2000 it falls into a roll/pitch limit cycle. The 1 kHz rows show how much "
+        "the rate itself matters."
     )
     doc.table(rates)
     assert all(p.exists() for p in figures.values())
