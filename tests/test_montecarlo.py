@@ -306,3 +306,16 @@ def test_sweep_cli_refuses_a_non_list_grid(tmp_path):
     res = CliRunner().invoke(app, ["sweep", "arm-admittance/fig2", "--grid", "torque_limit=5",
                                    "--out", str(tmp_path / "x")])  # fmt: skip
     assert res.exit_code == 2 and "non-empty JSON list" in res.output
+
+
+def test_a_set_key_is_not_drawn_by_the_sampler():
+    """--set mass_scale=1.0 on quadrotor/table3 holds the mass fixed; the rest is drawn."""
+    draws = [mc.prepare_trial("quadrotor/table3", "ftdob-nftbs", {}, 7, i) for i in range(3)]
+    held = [
+        mc.prepare_trial("quadrotor/table3", "ftdob-nftbs", {"mass_scale": 1.0}, 7, i)
+        for i in range(3)
+    ]
+    assert len({d[1]["mass_scale"] for d in draws}) == 3
+    assert all(h[1]["mass_scale"] == 1.0 and "mass_scale" not in h[3] for h in held)
+    # the other draws are those of the free run (same seed and trial)
+    assert [h[1]["inertia_scale"] for h in held] == [d[1]["inertia_scale"] for d in draws]

@@ -45,3 +45,31 @@ def test_paper_controllers_are_registered(scenario_id):
     assert sc.default_controller in names
     assert set(sc.paper_controllers) <= set(names)
     assert "passive" in names
+
+
+@pytest.mark.parametrize(("scenario_id", "controller"), CASES)
+def test_output_and_rate_equals_output_and_derivative(scenario_id, controller):
+    """A controller's optional shared evaluation gives exactly what the two calls give."""
+    import jax
+
+    from fixedtime.sim.loop import controller_output_and_rate, initial_state
+
+    _, _, _, exp = prepare(scenario_id, controller, SHORT)
+    loop = exp.loop
+    if exp.batched:
+        loop = jax.tree_util.tree_map(lambda a: a[0], loop)
+    ctrl = loop.controller
+    if not hasattr(ctrl, "output_and_rate"):
+        pytest.skip("no shared evaluation")
+    x0 = exp.x0[0] if exp.batched else exp.x0
+    t = np.float64(0.0)
+    x, z, r = initial_state(loop, x0)
+    y = loop.plant.measure(t, x, loop.disturbance(t))
+    ref, _ = loop.reference.output(t, r, y)
+    u, sig, rate = controller_output_and_rate(ctrl, t, z, y, ref)
+    u2, sig2 = ctrl.output(t, z, y, ref)
+    ua = loop.actuator(t, u)
+    for a, b in zip(jax.tree_util.tree_leaves((u, sig, rate(ua))),
+                    jax.tree_util.tree_leaves((u2, sig2, ctrl.derivative(t, z, y, ref, ua))),
+                    strict=True):  # fmt: skip
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-12, atol=1e-12)

@@ -174,10 +174,13 @@ def prepare_trial(
     trial: int,
     grid: Mapping[str, Sequence[Any]] | None = None,
 ) -> tuple[Scenario, dict[str, Any], Experiment, dict[str, Any]]:
-    """(scenario, resolved values, experiment, sample) of one trial."""
+    """(scenario, resolved values, experiment, sample) of one trial. A key the user set
+    (``overrides``) is held fixed: the sampler's draw of it is dropped."""
     scenario = get_scenario(scenario_id)
     nominal = resolve(scenario, controller, overrides)
     sample = trial_sample(scenario, nominal, seed, trial, grid)
+    if not grid:
+        sample = {k: v for k, v in sample.items() if k not in overrides}
     _, _, values, exp = prepare(scenario_id, controller, {**dict(overrides), **sample})
     return scenario, values, exp, sample
 

@@ -439,7 +439,20 @@ class DOBFTSMC:
     def output(
         self, t: Array, z: DOBFTSMCState, y: Any, ref: JointReference
     ) -> tuple[Array, dict[str, Array]]:
+        return self._output(t, y, z, self._law(t, z, y, ref))
+
+    def derivative(
+        self, t: Array, z: DOBFTSMCState, y: Any, ref: JointReference, u_applied: Array
+    ) -> DOBFTSMCState:
+        return self._rate(t, z, y, ref, u_applied, self.model.inertia(y.q))
+
+    def output_and_rate(self, t: Array, z: DOBFTSMCState, y: Any, ref: JointReference):
+        """output and derivative sharing one evaluation of H0 and the law (see the loop)."""
         k = self._law(t, z, y, ref)
+        u, out = self._output(t, y, z, k)
+        return u, out, lambda u_applied: self._rate(t, z, y, ref, u_applied, k["H0"], k["h0c"])
+
+    def _output(self, t: Array, y: Any, z: DOBFTSMCState, k: dict) -> tuple[Array, dict]:
         st, est = k["st"], k["est"]
         out = {
             "s": st["s"],
@@ -469,14 +482,22 @@ class DOBFTSMC:
             out["e_f"] = f - est["f_hat"]
         return k["u"], out
 
-    def derivative(
-        self, t: Array, z: DOBFTSMCState, y: Any, ref: JointReference, u_applied: Array
+    def _rate(
+        self,
+        t: Array,
+        z: DOBFTSMCState,
+        y: Any,
+        ref: JointReference,
+        u_applied: Array,
+        H0: Array,
+        h0c: Array | None = None,
     ) -> DOBFTSMCState:
+        """Eq. 19-24 (and the URED of G when gdot_source is 'ured'), given H0 = H0(q)."""
         e2 = y.qdot - ref.qdot
-        H0 = self.model.inertia(y.q)
         ydot_exact = None
         if self.observer.ydot_source == "exact":
-            h0c = solve_spd(H0, self.model.bias(y.q, y.qdot))
+            if h0c is None:
+                h0c = solve_spd(H0, self.model.bias(y.q, y.qdot))
             qdd = self.truth.qddot(t, y.q, y.qdot, u_applied)
             ydot_exact, _ = self._exact_ydot(t, y, ref, z, qdd, h0c)
         dob = self.observer.derivative(z.dob, e2, solve_spd(H0, u_applied), ydot_exact)

@@ -69,7 +69,13 @@ class Plant(Protocol):
 
 @runtime_checkable
 class Controller(Protocol):
-    """A control law with explicit internal state ``z`` (any pytree, ``()`` if none)."""
+    """A control law with explicit internal state ``z`` (any pytree, ``()`` if none).
+
+    Optional: ``output_and_rate(t, z, y, ref) -> (u, signals, rate)`` with
+    ``rate(u_applied)`` equal to ``derivative(t, z, y, ref, u_applied)``, for laws whose
+    output and state rate share expensive terms; the loop then evaluates them once
+    (:func:`fixedtime.sim.loop.controller_output_and_rate`).
+    """
 
     def init(self, t0: Array, y0: Any, ref0: Any) -> Any: ...
 
