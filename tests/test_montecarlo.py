@@ -242,8 +242,10 @@ def test_mismatched_arguments_refused(reference):
 
 
 def test_sampler_changing_time_grid_refused(plugin, tmp_path):
+    # t_final not set by the user (a set key would be held fixed), so the sampler draws it
+    sync = {**SYNC, "overrides": {"output_dt": 0.01}}
     with pytest.raises(SettingError, match="must share one SimConfig"):
-        mc.run_montecarlo("test-mc/timegrid", 4, chunk=2, out_dir=tmp_path / "t", **SYNC)
+        mc.run_montecarlo("test-mc/timegrid", 4, chunk=2, out_dir=tmp_path / "t", **sync)
 
 
 def test_no_sampler_trials_identical(plugin, tmp_path):

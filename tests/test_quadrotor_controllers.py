@@ -139,6 +139,18 @@ def test_xi_law_inactive_without_saturation_and_bounded_step():
     np.testing.assert_allclose(rate_ct, -xi - 0.1 * xi - 1.0 * xi - gain * xi + du)
 
 
+def test_sample_time_must_match_the_loop():
+    """A controller discretised for Ts runs only in the sampled loop at Ts."""
+    lp = loop(QuadrotorNFTBS(sample_time=CTRL_DT))
+    x0 = x0_at([0.0, 0.0, 0.0])
+    for cfg in (
+        SimConfig(t_final=0.01, dt=0.001, mode="sampled", control_dt=0.001, output_dt=0.01),
+        SimConfig(t_final=0.01, dt=0.001, output_dt=0.01),  # continuous
+    ):
+        with pytest.raises(ParameterError, match="sample_time"):
+            simulate_batch(stack([lp]), x0[None], cfg)
+
+
 def test_validation_cites_equations():
     with pytest.raises(ParameterError, match="eq. 14 / 22"):
         LoopGains(p=1.2)

@@ -284,7 +284,7 @@ def _simulate_batch_jit(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> SimOut
 def simulate(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
     """Simulate one trial (compiled once per loop structure and config)."""
     x0 = jnp.asarray(x0, dtype=float)
-    _check_state(loop, x0)
+    _check_state(loop, x0, cfg)
     return _simulate_jit(loop, x0, cfg)
 
 
@@ -293,7 +293,7 @@ def simulate_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> SimOutput:
     :func:`fixedtime.core.pytree.stack`), ``x0s`` is (trials, n_states)."""
     x0s = jnp.asarray(x0s, dtype=float)
     require(x0s.ndim == 2, "x0s", "be a (trials, n_states) array")
-    _check_state(loop=loops, x0=x0s[0])
+    _check_state(loops, x0s[0], cfg)  # static attributes and the first state only
     n, devices = x0s.shape[0], jax.local_devices()
     if len(devices) == 1 or n < len(devices):
         return _simulate_batch_jit(loops, x0s, cfg)
@@ -320,7 +320,19 @@ def output_shapes(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
     return jax.eval_shape(partial(_simulate, cfg=cfg), loop, jnp.asarray(x0, dtype=float))
 
 
-def _check_state(loop: ClosedLoop, x0: Array) -> None:
+def _check_state(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> None:
     n = len(loop.plant.state_names)
     require(x0.shape == (n,), "x0", f"have {n} components {loop.plant.state_names}")
     require(bool(jnp.all(jnp.isfinite(x0))), "x0", "be finite")
+    # a controller discretised for a sample time (discrete-time steps of its states)
+    # must run in the sampled loop at exactly that period
+    ts = getattr(loop.controller, "sample_time", None)
+    if ts is not None:
+        ok = cfg.mode == "sampled" and abs(float(ts) - float(cfg.control_dt)) <= 1e-12
+        require(
+            ok,
+            "controller.sample_time",
+            f"equal the loop's control_dt in sampled mode (sample_time {ts}, mode "
+            f"{cfg.mode!r}, control_dt {cfg.control_dt}); use sample_time=None for the "
+            "continuous-time laws",
+        )
