@@ -47,7 +47,12 @@ def test_paper_controllers_are_registered(scenario_id):
     assert "passive" in names
 
 
-@pytest.mark.parametrize(("scenario_id", "controller"), CASES)
+SHARED = [  # the controllers that evaluate output and derivative together
+    c for c in CASES if hasattr(prepare(*c, SHORT)[3].loop.controller, "output_and_rate")
+]
+
+
+@pytest.mark.parametrize(("scenario_id", "controller"), SHARED)
 def test_output_and_rate_equals_output_and_derivative(scenario_id, controller):
     """A controller's optional shared evaluation gives exactly what the two calls give."""
     import jax
@@ -59,8 +64,6 @@ def test_output_and_rate_equals_output_and_derivative(scenario_id, controller):
     if exp.batched:
         loop = jax.tree_util.tree_map(lambda a: a[0], loop)
     ctrl = loop.controller
-    if not hasattr(ctrl, "output_and_rate"):
-        pytest.skip("no shared evaluation")
     x0 = exp.x0[0] if exp.batched else exp.x0
     t = np.float64(0.0)
     x, z, r = initial_state(loop, x0)
