@@ -321,3 +321,24 @@ def test_a_set_key_is_not_drawn_by_the_sampler():
     assert all(h[1]["mass_scale"] == 1.0 and "mass_scale" not in h[3] for h in held)
     # the other draws are those of the free run (same seed and trial)
     assert [h[1]["inertia_scale"] for h in held] == [d[1]["inertia_scale"] for d in draws]
+
+
+def test_store_holds_each_trials_derived_signals(tmp_path):
+    """The scenario's derive hook runs per trial with that trial's sampled values: the
+    quadrotor store has thrust/torque and d_true, and replay equals the store."""
+    over = {"t_final": 0.5, "output_dt": 0.05}
+    kw = {"scheduler": "synchronous", "progress": False, "overrides": over, "batch": 2}
+    res = mc.run_montecarlo("quadrotor/table3", 3, chunk=3, out_dir=tmp_path / "q", **kw)
+    ds = mc.open_trials(res.out_dir).load()
+    for var in ("thrust", "thrust_cmd", "torque", "torque_cmd", "d_true_eta", "d_true_rho"):
+        assert var in ds and np.isfinite(ds[var].values).all(), var
+    np.testing.assert_array_equal(ds.thrust.values, ds.u_applied.values[..., 0])
+    rep = mc.replay_trial("quadrotor/table3", 2, overrides=over, batch=2).dataset
+    np.testing.assert_array_equal(rep.d_true_eta.values, ds.d_true_eta.values[2])
+    # each trial's truth uses its own (sampled) plant: trial 2 alone, run with its draw
+    _, values, _, sample = mc.prepare_trial("quadrotor/table3", "ftdob-nftbs", over, 0, 2)
+    assert "mass_scale" in sample
+    from fixedtime.runner import run
+
+    single = run("quadrotor/table3", "ftdob-nftbs", {**over, **sample}, None, False).dataset
+    np.testing.assert_allclose(single.d_true_eta.values, ds.d_true_eta.values[2], atol=1e-9)

@@ -238,6 +238,19 @@ def trials_dataset(
     return ds
 
 
+def derived_trials(
+    scenario: Scenario, ds: xr.Dataset, values: Sequence[Mapping[str, Any]]
+) -> xr.Dataset:
+    """The scenario's ``derive`` hook (truth beside estimates, named inputs) applied trial
+    by trial, each with its own resolved values (sampled plant parameters differ)."""
+    if scenario.derive is None:
+        return ds
+    parts = [scenario.derive(ds.isel(trial=[j]), v) for j, v in enumerate(values)]
+    if len(parts) == 1:
+        return parts[0]
+    return xr.concat(parts, dim="trial", data_vars="minimal", coords="minimal", compat="override")
+
+
 # ----------------------------------------------------------------------------- metrics
 
 
@@ -254,7 +267,10 @@ def _column(row: pd.Series) -> str:
 
 def wide_metrics(tidy: pd.DataFrame) -> pd.DataFrame:
     """Tidy metrics (a ``trial`` column) -> one row per trial, one column per metric,
-    named with units: ``iae_e_1 [rad s]``."""
+    named with units: ``iae_e_1 [rad s]``. No metrics (e.g. a horizon shorter than every
+    metric window) gives the trial column alone."""
+    if tidy.empty:
+        return pd.DataFrame({"trial": pd.Series(dtype=np.int64)})
     tidy = tidy.assign(column=tidy.apply(_column, axis=1))
     order = list(pd.unique(tidy["column"]))
     wide = tidy.pivot(index="trial", columns="column", values="value")[order]
@@ -354,7 +370,7 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
     t0 = time.perf_counter()
     _load_plugins(task.plugins)
     a = task.args
-    exps, samples = [], []
+    exps, samples, values_all = [], [], []
     for i in range(task.start, task.stop):
         scenario, values, exp, sample = prepare_trial(
             a.scenario, a.controller, a.overrides, a.seed, i, a.grid
@@ -362,8 +378,9 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
         check_config(exp.config, task.config, i, a.scenario)
         exps.append(exp)
         samples.append(sample)
+        values_all.append(values)
     trials = list(range(task.start, task.stop))
-    ds = trials_dataset(exps, samples, trials, a.batch)
+    ds = derived_trials(scenario, trials_dataset(exps, samples, trials, a.batch), values_all)
     nominal = resolve(scenario, a.controller, a.overrides)
     metrics = chunk_metrics(scenario, ds, nominal)
     return ChunkResult(task.index, ds, metrics, time.perf_counter() - t0)
@@ -408,7 +425,7 @@ def _fsync_chunk_files(store: Path, index: int) -> None:
 # ----------------------------------------------------------------------------- the store
 
 
-def _template(exp: Experiment) -> xr.Dataset:
+def _template(exp: Experiment, scenario: Scenario, values: Mapping[str, Any]) -> xr.Dataset:
     """A one-trial Dataset with the shapes, coords and units of every signal (no compile:
     shapes come from ``jax.eval_shape``)."""
     shapes = output_shapes(exp.loop, exp.x0, exp.config)
@@ -416,7 +433,7 @@ def _template(exp: Experiment) -> xr.Dataset:
     out = zeros._replace(time=np.asarray(exp.config.times()))
     ds = to_dataset(out, exp.loop, exp.config, None, batched=True)
     ds["sample"] = ("trial", np.array(["{}"], object))
-    return _drop_parameters(ds)
+    return _drop_parameters(derived_trials(scenario, ds, [values]))
 
 
 def _objects(var: xr.Variable) -> xr.Variable:
@@ -658,7 +675,7 @@ def _finish(out_dir: Path, manifest: dict, args: MonteCarloArgs) -> tuple[Any, A
 
 def _start(out: Path, args: MonteCarloArgs) -> tuple[dict, SimConfig]:
     """Create or resume DIR: manifest and store layout up front; returns (manifest, config)."""
-    scenario, _, _, nominal = prepare(args.scenario, args.controller, args.overrides)
+    scenario, _, values, nominal = prepare(args.scenario, args.controller, args.overrides)
     manifest = load_manifest(out)
     if manifest is not None:
         check_arguments(manifest, args, out)
@@ -677,7 +694,7 @@ def _start(out: Path, args: MonteCarloArgs) -> tuple[dict, SimConfig]:
         "overrides": json.dumps(to_jsonable(dict(args.overrides))),
         "manifest": MANIFEST,
     }
-    create_store(out / STORE, _template(nominal), args, attrs)
+    create_store(out / STORE, _template(nominal, scenario, values), args, attrs)
     manifest = update_counts(new_manifest(args, scenario, nominal.config), args.n_trials)
     save_manifest(out, manifest)
     return manifest, nominal.config
@@ -831,7 +848,8 @@ def replay_trial(
         scenario_id, controller, overrides, seed, trial, grid
     )
     t0 = time.perf_counter()
-    ds = trials_dataset([exp], [sample], [trial], batch).isel(trial=0)
+    ds = trials_dataset([exp], [sample], [trial], batch)
+    ds = derived_trials(scenario, ds, [values]).isel(trial=0)
     wall = time.perf_counter() - t0
     ds.attrs.update(
         {
