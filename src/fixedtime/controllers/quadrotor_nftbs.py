@@ -72,6 +72,7 @@ from fixedtime.observers.quadrotor_ftdo import (
     ftdo_sample_step,
     rotational_ftdo_gains,
     translational_ftdo_gains,
+    translational_known_acceleration,
 )
 from fixedtime.observers.tracking_differentiator import FixedTimeTD, TDState
 from fixedtime.plants.actuators import is_concrete
@@ -96,6 +97,7 @@ __all__ = [
     "rotational_table2",
     "thrust_command",
     "translational_table2",
+    "virtual_control",
     "xi_derivative",
 ]
 
@@ -127,6 +129,13 @@ def euler_rate_matrix_inv(rho: ArrayLike) -> Array:
         [0.0, cf, sf * ct],
         [0.0, -sf, cf * ct],
     ])  # fmt: skip
+
+
+def virtual_control(rate_d: ArrayLike, e: ArrayLike, g: LoopGains) -> Array:
+    """alpha = q_d' - k11 tanh(m1 e) - k12 h(e), eq. 14 (eta) / 22 (rho)."""
+    v = lambda a: jnp.asarray(a, dtype=float)  # noqa: E731
+    e = jnp.asarray(e)
+    return jnp.asarray(rate_d) - v(g.k11) * jnp.tanh(v(g.m1) * e) - v(g.k12) * h_switch(e, g.p)
 
 
 def realisable_virtual_control(
@@ -389,9 +398,7 @@ class QuadrotorNFTBS:
             obs_rho = ftdo_sample_step(self.obs_rho, obs_rho, y.euler, z.b_rho, ts)
         # translational loop, eq. 14-17
         e = y.position - ref.position
-        alpha_eta = (
-            ref.velocity - v(ge.k11) * jnp.tanh(v(ge.m1) * e) - v(ge.k12) * h_switch(e, ge.p)
-        )
+        alpha_eta = virtual_control(ref.velocity, e, ge)
         e2 = y.velocity - alpha_eta
         sigma_eta, td_eta = self._td("td_eta", z.td_eta, alpha_eta)
         u_eta = (
@@ -414,9 +421,7 @@ class QuadrotorNFTBS:
         att_d_dot, td_att = self._td("td_att", z.td_att, att_d)
         rho_d_dot = jnp.concatenate([att_d_dot, jnp.asarray(ref.yaw_rate)[None]])
         e_rho = attitude_error(y.euler, rho_d)
-        alpha_rho = (
-            rho_d_dot - v(gr.k11) * jnp.tanh(v(gr.m1) * e_rho) - v(gr.k12) * h_switch(e_rho, gr.p)
-        )
+        alpha_rho = virtual_control(rho_d_dot, e_rho, gr)
         e2_rho = y.euler_rates - alpha_rho
         sigma_rho, td_rho = self._td("td_rho", z.td_rho, alpha_rho)
         A_rho, B_rho = rotational_terms(measurement_state(y), P)
@@ -451,7 +456,7 @@ class QuadrotorNFTBS:
             "A_rho": A_rho,
             "delta_tau": dtau,
             "tau": tau,
-            "b_eta": u_bar - g_e3 - (P.k_t / P.m) * y.velocity,  # known part of eq. 11
+            "b_eta": translational_known_acceleration(u_bar, y.velocity, P),
             "b_rho": A_rho + B_rho @ tau_sat,  # known part of eq. 19
             "states": (obs_eta, obs_rho, td_eta, td_rho, td_att),  # at this sample
         }
@@ -468,13 +473,7 @@ class QuadrotorNFTBS:
         else:
             obs_eta = ftdo_init(y0.position, y0.velocity)
             obs_rho = ftdo_init(y0.euler, y0.euler_rates)
-        e0 = y0.position - ref0.position
-        ge = self.eta
-        alpha0 = (
-            ref0.velocity
-            - jnp.asarray(ge.k11) * jnp.tanh(jnp.asarray(ge.m1) * e0)
-            - jnp.asarray(ge.k12) * h_switch(e0, ge.p)
-        )
+        alpha0 = virtual_control(ref0.velocity, y0.position - ref0.position, self.eta)
         z = NFTBSState(
             obs_eta=obs_eta,
             obs_rho=obs_rho,

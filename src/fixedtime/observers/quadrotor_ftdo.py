@@ -48,11 +48,11 @@ import numpy as np
 from jax import Array
 from jax.typing import ArrayLike
 
-from fixedtime.core.functions import sat, sig
+from fixedtime.core.functions import sat
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import positive, require
 from fixedtime.observers.implicit_step import implicit_injection
-from fixedtime.observers.tracking_differentiator import td_phi2
+from fixedtime.observers.tracking_differentiator import td_phi1, td_phi2
 from fixedtime.plants.actuators import is_concrete
 from fixedtime.plants.quadrotor import (
     QuadrotorDisturbance,
@@ -80,6 +80,7 @@ __all__ = [
     "rotational_ftdo_gains",
     "total_disturbances_from_log",
     "translational_ftdo_gains",
+    "translational_known_acceleration",
     "true_rotational_disturbance",
     "true_translational_disturbance",
 ]
@@ -90,8 +91,9 @@ GRAVITY_IN_VIRTUAL_CONTROL = True
 
 
 def fal1(e: ArrayLike, lam1: ArrayLike) -> Array:
-    """fal1(e) = lambda1 (sig^(1/2)(e) + sig^(3/2)(e)), eq. 12 / 20."""
-    return jnp.asarray(lam1) * (sig(e, 0.5) + sig(e, 1.5))
+    """fal1(e) = lambda1 (sig^(1/2)(e) + sig^(3/2)(e)), eq. 12 / 20 (= lambda1 phi1 of the TD
+    with mu = 1)."""
+    return jnp.asarray(lam1) * td_phi1(e, 1.0)
 
 
 def fal2(e: ArrayLike, lam2: ArrayLike, s: ArrayLike | None = None) -> Array:
@@ -205,6 +207,15 @@ def ftdo_derivative(g: FTDOGains, s: FTDOState, q: ArrayLike, b: ArrayLike) -> F
     )
 
 
+def translational_known_acceleration(
+    u_bar_eta: ArrayLike, eta_dot: ArrayLike, params: QuadrotorParams
+) -> Array:
+    """b_eta = u_bar_eta - g e3 - (k_t/m) eta', the known part of eq. 5 / 11 (u_bar_eta with
+    gravity inside, :data:`GRAVITY_IN_VIRTUAL_CONTROL`)."""
+    e3 = jnp.asarray((0.0, 0.0, 1.0))
+    return jnp.asarray(u_bar_eta) - params.g * e3 - (params.k_t / params.m) * jnp.asarray(eta_dot)
+
+
 def ftdo_sample_init(q0: ArrayLike, qdot0: ArrayLike, ts: float) -> FTDOState:
     """The state one sample before t0 such that :func:`ftdo_sample_step` at t0 returns
     (q0, q'0, 0): z1 = q0 - Ts q'0, z2 = q'0, z3 = 0 (with b_prev = 0)."""
@@ -312,7 +323,7 @@ def total_disturbances_from_log(
 
 def _total_one(plant, model, x, u, ua, u_bar, d_eta, d_rho):
     xdot = quadrotor_dynamics(0.0, x, ua, QuadrotorDisturbance(d_eta, d_rho), plant)
-    b_eta = u_bar - model.g * jnp.asarray((0.0, 0.0, 1.0)) - (model.k_t / model.m) * x[3:6]
+    b_eta = translational_known_acceleration(u_bar, x[3:6], model)
     rho, omega = x[6:9], x[9:12]
     W = euler_rate_matrix(rho)
     rho_ddot = euler_rate_matrix_dot(rho, W @ omega) @ omega + W @ xdot[9:12]

@@ -22,6 +22,7 @@ observers take an implicit Euler step (key ``discretisation``; forward Euler div
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -425,14 +426,22 @@ _TRUTH_INPUTS = (
 
 # ----------------------------------------------------------------------------- scenarios
 _ALL5 = ("pid", "ftpd", "bs", "nftbs", "ftdob-nftbs")
+# what the four experiments share: paper, family, model context, Monte Carlo sampler,
+# and the derived signals (named inputs, true total disturbances)
+_scenario = functools.partial(
+    Scenario,
+    paper=PAPER,
+    family=FAMILY,
+    context=_context,
+    sample=_sample,
+    derive=with_inputs_and_truth,
+)
 _STEP = QuadrotorStepReference()
 
 TABLE1 = register_scenario(
-    Scenario(
+    _scenario(
         id="quadrotor/table1",
-        paper=PAPER,
         title="Effect of xi_eta1 on NFTBS without observer (Sec. 4.1, Figs. 3-5, Table 1)",
-        family=FAMILY,
         params={
             **_common(10.0, "fig3", failure=False),
             "xi_eta1_cases": Param(TABLE1_XI, "m/s^2", "Sec. 4.1", "xi_eta1 of cases 1-4"),
@@ -441,18 +450,13 @@ TABLE1 = register_scenario(
         paper_controllers=("nftbs",),
         default_controller="nftbs",
         build=_build_table1,
-        context=_context,
         metrics=_metrics_table1,
-        sample=_sample,
-        derive=with_inputs_and_truth,
     )
 )
 FIG6 = register_scenario(
-    Scenario(
+    _scenario(
         id="quadrotor/fig6",
-        paper=PAPER,
         title="Fixed-time convergence from four initial positions (Sec. 4.2, Fig. 6)",
-        family=FAMILY,
         params={
             **_common(5.0, "none", failure=False),
             "x0_scales": Param(FIG6_X0, "m", "Sec. 4.2 (signs restored: ours)", "eta0 = c[1,1,1]"),
@@ -464,34 +468,24 @@ FIG6 = register_scenario(
         paper_controllers=("nftbs",),
         default_controller="nftbs",
         build=_build_fig6,
-        context=_context,
         metrics=_metrics_fig6,
-        sample=_sample,
-        derive=with_inputs_and_truth,
     )
 )
 TABLE3 = register_scenario(
-    Scenario(
+    _scenario(
         id="quadrotor/table3",
-        paper=PAPER,
         title="Continuous trajectory tracking with 50 % actuator failure (Sec. 4.3, Table 3)",
-        family=FAMILY,
         params=_common(20.0, "fig3", failure=True),
         paper_controllers=_ALL5,
         default_controller="ftdob-nftbs",
         build=_build_table3,
-        context=_context,
         metrics=_metrics_table34,
-        sample=_sample,
-        derive=with_inputs_and_truth,
     )
 )
 TABLE4 = register_scenario(
-    Scenario(
+    _scenario(
         id="quadrotor/table4",
-        paper=PAPER,
         title="Fixed-point tracking with reference steps and 50 % failure (Sec. 4.3, Table 4)",
-        family=FAMILY,
         params={
             **_common(20.0, "fig3", failure=True),
             "x0_position": Param((0.0, 0.0, 0.0), "m", OURS, "initial position, at rest"),
@@ -502,9 +496,6 @@ TABLE4 = register_scenario(
         paper_controllers=_ALL5,
         default_controller="ftdob-nftbs",
         build=_build_table4,
-        context=_context,
         metrics=_metrics_table34,
-        sample=_sample,
-        derive=with_inputs_and_truth,
     )
 )

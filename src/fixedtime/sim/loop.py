@@ -306,13 +306,8 @@ def simulate_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> SimOutput:
     out = _simulate_batch_jit(*jax.device_put((loops, x0s), shard), cfg)
     if not pad:
         return out
-    cut = lambda tree: jax.tree_util.tree_map(lambda a: a[:n], tree)  # noqa: E731
-    return out._replace(
-        signals=cut(out.signals),
-        status=out.status[:n],
-        stop_time=out.stop_time[:n],
-        final_state=cut(out.final_state),
-    )
+    per_trial = jax.tree_util.tree_map(lambda a: a[:n], out[1:])  # all but the time grid
+    return SimOutput(out.time, *per_trial)
 
 
 def output_shapes(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
