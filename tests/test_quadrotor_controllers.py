@@ -161,6 +161,10 @@ def test_validation_cites_equations():
     with pytest.raises(ParameterError, match="Theorem 2"):
         QuadrotorNFTBS(rho=replace(rotational_table2(), xi1=(5.0,) * 3))
     QuadrotorNFTBS(eta=LoopGains(xi1=(1.5,) * 3), use_observer=False)  # no FTDO: no theorem
+    with pytest.raises(ParameterError, match="discretisation.*'implicit' or 'explicit'"):
+        QuadrotorNFTBS(discretisation="trapezoid")
+    with pytest.raises(ParameterError, match="sample_time"):
+        QuadrotorNFTBS(sample_time=-0.005)
     with pytest.raises(ParameterError, match="Bhat-Bernstein"):
         QuadrotorFTPD(a2=1.2)
 

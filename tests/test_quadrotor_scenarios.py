@@ -137,3 +137,14 @@ def test_derive_splits_inputs_and_logs_the_true_total_disturbance():
     ds2 = with_inputs_and_truth(simulate_experiment(exp2), v2)
     late = ds2.time.values >= 2.0
     np.testing.assert_allclose(ds2.d_true_eta.values[late, 2].mean(), -0.981, rtol=0.02)
+
+
+def test_table4_set_point_keys_are_validated_before_the_run():
+    from fixedtime.core.validate import ParameterError
+
+    with pytest.raises(ParameterError, match="times must increase strictly"):
+        prepare("quadrotor/table4", None, {"step_times": [0.0, 5.0, 3.0, 9.0]})
+    with pytest.raises(ParameterError, match="yaws must have 4 values"):
+        prepare("quadrotor/table4", None, {"step_yaws": [0.0, 0.5]})
+    _, _, v, exp = prepare("quadrotor/table4", None, {"step_times": [0.0, 4.0, 11.0, 15.0]})
+    assert exp.loop.reference.times == (0.0, 4.0, 11.0, 15.0) == tuple(v["step_times"])
