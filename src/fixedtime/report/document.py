@@ -8,11 +8,31 @@ from pathlib import Path
 
 import pandas as pd
 
+# a link is (text, href in the HTML page, href in the Markdown page)
+Link = tuple[str, str, str]
+INDEX_NAV: list[Link] = [("All papers: results index", "../index.html", "../index.md")]
+THUMB_WIDTH = 240  # px, figure thumbnails
+
+
+def png_size(path: str | Path) -> tuple[int, int] | None:
+    """(width, height) from a PNG's header, None if it is not a readable PNG."""
+    try:
+        head = Path(path).read_bytes()[:24]
+    except OSError:
+        return None
+    if len(head) < 24 or head[:8] != b"\x89PNG\r\n\x1a\n":
+        return None
+    return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+
 
 @dataclass
 class Document:
+    """Headings, paragraphs, lists, tables, images and links, in order; ``nav`` links go
+    under the title."""
+
     title: str
     blocks: list[tuple[str, object]] = field(default_factory=list)
+    nav: list[Link] = field(default_factory=list)
 
     def heading(self, text: str, level: int = 2) -> None:
         self.blocks.append(("h", (level, text)))
@@ -29,6 +49,14 @@ class Document:
     def image(self, path: str, caption: str = "") -> None:
         self.blocks.append(("img", (path, caption)))
 
+    def links(self, items: list[Link]) -> None:
+        """A line of links, each (text, HTML href, Markdown href)."""
+        self.blocks.append(("links", items))
+
+    def thumbnails(self, items: list[tuple[str, str, tuple[int, int]]]) -> None:
+        """Small images linking to the full ones: (path, caption, (width, height) in px)."""
+        self.blocks.append(("thumbs", items))
+
     @staticmethod
     def _cell(v: object, floatfmt: str) -> str:
         if isinstance(v, float):
@@ -37,6 +65,8 @@ class Document:
 
     def to_markdown(self) -> str:
         out = [f"# {self.title}", ""]
+        if self.nav:
+            out += [" | ".join(f"[{t}]({md})" for t, _, md in self.nav), ""]
         for kind, value in self.blocks:
             if kind == "h":
                 level, text = value
@@ -56,11 +86,18 @@ class Document:
             elif kind == "img":
                 path, caption = value
                 out += [f"![{caption}]({path})", "", f"*{caption}*" if caption else "", ""]
+            elif kind == "links":
+                out += [" | ".join(f"[{t}]({md})" for t, _, md in value), ""]
+            elif kind == "thumbs":
+                out += [" ".join(f"[![{c}]({p})]({p})" for p, c, _ in value), ""]
         return "\n".join(out).rstrip() + "\n"
 
     def to_html(self) -> str:
         e = html.escape
         body = [f"<h1>{e(self.title)}</h1>"]
+        link = lambda t, href: f'<a href="{e(href)}">{e(t)}</a>'  # noqa: E731
+        if self.nav:
+            body.append("<nav>" + " | ".join(link(t, h) for t, h, _ in self.nav) + "</nav>")
         for kind, value in self.blocks:
             if kind == "h":
                 level, text = value
@@ -76,17 +113,37 @@ class Document:
                     "<tr>" + "".join(f"<td>{e(self._cell(v, fmt))}</td>" for v in r) + "</tr>"
                     for r in df.itertuples(index=False)
                 )
-                body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
+                body.append(
+                    f'<div class="table"><table><thead><tr>{head}</tr></thead>'
+                    f"<tbody>{rows}</tbody></table></div>"
+                )
             elif kind == "img":
                 path, caption = value
                 body.append(
                     f'<figure><img src="{e(path)}" alt="{e(caption)}">'
                     f"<figcaption>{e(caption)}</figcaption></figure>"
                 )
+            elif kind == "links":
+                body.append("<p>" + " | ".join(link(t, h) for t, h, _ in value) + "</p>")
+            elif kind == "thumbs":
+                body.append(
+                    '<div class="thumbs">'
+                    + "".join(
+                        f'<a href="{e(p)}" title="{e(c)}"><img src="{e(p)}" alt="{e(c)}" '
+                        f'width="{w}" height="{h}"></a>'
+                        for p, c, (w, h) in value
+                    )
+                    + "</div>"
+                )
         style = (
-            "body{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.45}"
-            "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;"
-            "padding:.25em .6em;text-align:left}th{background:#f3f3f3}img{max-width:100%}"
+            "body{font-family:sans-serif;max-width:66em;margin:2em auto;padding:0 1em;"
+            "line-height:1.45}nav{margin-bottom:1em}"
+            "div.table{overflow-x:auto;margin:1em 0}table{border-collapse:collapse;width:100%;"
+            "table-layout:auto}td,th{border:1px solid #ccc;padding:.25em .5em;text-align:left;"
+            "vertical-align:top;overflow-wrap:anywhere;word-break:break-word}"
+            "th{background:#f3f3f3}img{max-width:100%;height:auto}"
+            "div.thumbs{display:flex;flex-wrap:wrap;gap:.5em}"
+            "div.thumbs img{border:1px solid #ccc}"
         )
         return (
             f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{e(self.title)}</title>"
