@@ -90,7 +90,10 @@ class Progress:
         else:
             self._line()
 
-    def advance(self, n: int = 1) -> None:
+    def advance(self, n: int = 1, stage: str | None = None, detail: str = "") -> None:
+        """``n`` more units finished; ``stage``/``detail`` (optional) replace the stage shown."""
+        if stage is not None:
+            self._stage, self._detail = stage, detail
         self.done += n
         if not self.enabled:
             return

@@ -18,9 +18,10 @@ import xarray as xr  # noqa: E402
 
 from fixedtime.analysis.metrics import settling_time  # noqa: E402
 from fixedtime.core.fixed_time import ArmT1, ArmT2  # noqa: E402
-from fixedtime.report.document import Document  # noqa: E402
+from fixedtime.report.document import INDEX_NAV, Document  # noqa: E402
 from fixedtime.report.reproduce import Claim, Summary, claims_frame  # noqa: E402
-from fixedtime.runner import RunResult, run  # noqa: E402
+from fixedtime.report.runs import Runs  # noqa: E402
+from fixedtime.runner import RunResult  # noqa: E402
 
 PAPER = "manipulator-admittance-rbfnn"
 BANDS = (1e-2, 1e-3)  # rad: settling bands reported for Fig. 2
@@ -329,34 +330,35 @@ def theorem_claims(res: RunResult, s_tol: float = 1e-3) -> tuple[list[Claim], pd
     return claims, table
 
 
-def reproduce(out_dir: Path) -> Summary:
+N_RUNS = 5  # runs per reproduction (the progress total)
+
+
+def reproduce(out_dir: Path, runs: Runs | None = None) -> Summary:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    runs = runs or Runs("arm-admittance")
+    rdir = out / "runs"
     fig2_runs = {
-        c: run("arm-admittance/fig2", c, {}, out / "runs" / "fig2" / c, figures=False)
-        for c in ("nsft", "tsm")
+        c: runs.run("arm-admittance/fig2", c, {}, rdir / "fig2" / c) for c in ("nsft", "tsm")
     }
-    theorem = run(
+    theorem = runs.run(
         "arm-admittance/fig2",
         "nsft",
         {"torque_limit": float("inf")},
-        out / "runs" / "fig2-unsaturated" / "nsft",
-        figures=False,
+        rdir / "fig2-unsaturated" / "nsft",
     )
-    inter = run(
-        "arm-admittance/fig3-5", "nsft-rbf", {}, out / "runs" / "fig3-5" / "nsft-rbf", figures=False
-    )
+    inter = runs.run("arm-admittance/fig3-5", "nsft-rbf", {}, rdir / "fig3-5" / "nsft-rbf")
     ds = inter.dataset
     # the paper does not say where q_r starts; its two remarks (q_r "gradually coincides"
     # with q_d, the torque "limited to 50 N m at the beginning") pull in opposite
     # directions, so the other choice is run and reported beside ours
-    alt = run(
+    alt = runs.run(
         "arm-admittance/fig3-5",
         "nsft-rbf",
         {"admittance_start": "desired"},
-        out / "runs" / "fig3-5-start-desired" / "nsft-rbf",
-        figures=False,
+        rdir / "fig3-5-start-desired" / "nsft-rbf",
     )
+    runs.stage("writing", "figures and tables")
     figs = {
         "fig2.png": figure2({k: r.dataset for k, r in fig2_runs.items()}, out / "fig2.png"),
         "fig3.png": figure3(ds, out / "fig3.png"),
@@ -381,7 +383,10 @@ def reproduce(out_dir: Path) -> Summary:
     settle_table.to_csv(out / "fig2_settling.csv", index=False)
     inter_table.to_csv(out / "fig3-5_numbers.csv", index=False)
 
-    doc = Document("Reproduction: Non-singular fixed-time SMC for manipulators with admittance")
+    runs.stage("reporting", "report.md, report.html")
+    doc = Document(
+        "Reproduction: Non-singular fixed-time SMC for manipulators with admittance", nav=INDEX_NAV
+    )
     doc.text(
         f"Paper: {PAPER}. Scenarios arm-admittance/fig2 (controllers nsft, tsm) and "
         "arm-admittance/fig3-5 (controller nsft-rbf). The paper prints no numbers for "

@@ -19,9 +19,10 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from fixedtime.report.document import Document  # noqa: E402
+from fixedtime.report.document import INDEX_NAV, Document  # noqa: E402
 from fixedtime.report.reproduce import Claim, Summary, claims_frame  # noqa: E402
-from fixedtime.runner import RunResult, run  # noqa: E402
+from fixedtime.report.runs import Runs  # noqa: E402
+from fixedtime.runner import RunResult  # noqa: E402
 from fixedtime.scenarios.quadrotor import _model_params, position_settling  # noqa: E402
 
 PAPER = "quadrotor-ftdob-nftbs"
@@ -301,23 +302,24 @@ RATE_CONFIGS = {  # FTDOB-NFTBS on quadrotor/table3, Table 2 gains throughout
 
 
 # ----------------------------------------------------------------------------- entry point
-def reproduce(out_dir: Path) -> Summary:
+N_RUNS = 2 + 2 * len(CONTROLLERS) + len(RATE_CONFIGS)  # runs per reproduction
+
+
+def reproduce(out_dir: Path, runs: Runs | None = None) -> Summary:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    runs = runs or Runs("quadrotor")
     rdir = out / "runs"
-    t1 = run("quadrotor/table1", "nftbs", {"case": "all"}, rdir / "table1", figures=False)
-    f6 = run("quadrotor/fig6", "nftbs", {"case": "all"}, rdir / "fig6", figures=False)
-    t3 = {
-        c: run("quadrotor/table3", c, {}, rdir / "table3" / c, figures=False) for c in CONTROLLERS
-    }
-    t4 = {
-        c: run("quadrotor/table4", c, {}, rdir / "table4" / c, figures=False) for c in CONTROLLERS
-    }
+    t1 = runs.run("quadrotor/table1", "nftbs", {"case": "all"}, rdir / "table1")
+    f6 = runs.run("quadrotor/fig6", "nftbs", {"case": "all"}, rdir / "fig6")
+    t3 = {c: runs.run("quadrotor/table3", c, {}, rdir / "table3" / c) for c in CONTROLLERS}
+    t4 = {c: runs.run("quadrotor/table4", c, {}, rdir / "table4" / c) for c in CONTROLLERS}
     v3 = t3["ftdob-nftbs"].values
     model = _model_params(v3)
     limits = model.input_limit
     E = (float(v3["failure_E"]), float(v3["failure_time"]))
 
+    runs.stage("writing", "figures and tables")
     tab1 = table1(t1, t1.values["xi_eta1_cases"])
     tab3 = table34(t3, TABLE3_PUBLISHED)
     tab4 = table34(t4, TABLE4_PUBLISHED)
@@ -432,7 +434,7 @@ def reproduce(out_dir: Path) -> Summary:
     rows = [rate_row("200 Hz, implicit (default)", t3["ftdob-nftbs"])]
     for tag, over in RATE_CONFIGS.items():
         slug = tag.replace(" ", "").replace(",", "-").replace("=", "")
-        rows.append(rate_row(tag, run("quadrotor/table3", "ftdob-nftbs", over, rdir / slug, False)))
+        rows.append(rate_row(tag, runs.run("quadrotor/table3", "ftdob-nftbs", over, rdir / slug)))
     rates = pd.DataFrame(rows)
     rates.to_csv(out / "rate_200Hz.csv", index=False)
     quiet = rows[0]["std tau_1 6-9 s [N m]"]
@@ -454,7 +456,10 @@ def reproduce(out_dir: Path) -> Summary:
     )
     claims_frame(claims).to_csv(out / "claims.csv", index=False)
 
-    doc = Document("Reproduction: FTDOB-NFTBS for quadrotors with saturation and failure")
+    runs.stage("reporting", "report.md, report.html")
+    doc = Document(
+        "Reproduction: FTDOB-NFTBS for quadrotors with saturation and failure", nav=INDEX_NAV
+    )
     doc.text(
         f"Paper: {PAPER}. Scenarios quadrotor/table1, quadrotor/fig6, quadrotor/table3, "
         "quadrotor/table4; controllers PID, FTPD, BC (bs), NFTBS, FTDOB-NFTBS. Sampled-data "

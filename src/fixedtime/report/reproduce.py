@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import importlib
 import math
-from collections.abc import Callable
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -78,7 +78,8 @@ def _fmt(v: float | str) -> str:
     return f"{v:.4g}" if isinstance(v, float) else str(v)
 
 
-# paper key -> module with `reproduce(out_dir: Path) -> Summary`
+# paper key -> module with `reproduce(out_dir: Path, runs: Runs | None) -> Summary` and
+# `N_RUNS` (runs per reproduction)
 _MODULES = {
     "arm-admittance": "fixedtime.report.arm_admittance",
     "quadrotor": "fixedtime.report.quadrotor",
@@ -87,7 +88,34 @@ _MODULES = {
 REPRODUCTIONS: dict[str, str] = dict(_MODULES)
 
 
-def reproduce_paper(key: str, out_dir: str | Path) -> Summary:
+class ReproductionInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a reproduction: which paper, and what it was doing."""
+
+    def __init__(self, paper: str, doing: str) -> None:
+        super().__init__(f"{paper}: {doing}")
+        self.paper, self.doing = paper, doing
+
+
+def reproduce_paper(
+    key: str, out_dir: str | Path, mode: str = "simulate", progress: bool = False
+) -> Summary:
+    """Reproduce paper ``key`` into ``out_dir`` (``mode``: simulate, replay the saved runs,
+    or resume: simulate only what is not saved), then write its ``summary.json``."""
+    from fixedtime.progress import Progress
+    from fixedtime.report.index import write_summary
+    from fixedtime.report.runs import Runs
+
     module = importlib.import_module(REPRODUCTIONS[key])
-    fn: Callable[[Path], Summary] = module.reproduce
-    return fn(Path(out_dir))
+    out = Path(out_dir)
+    t0 = time.perf_counter()
+    with Progress(key, total=module.N_RUNS, enabled=progress) as bar:
+        runs = Runs(key, mode, bar)  # type: ignore[arg-type]
+        try:
+            summary: Summary = module.reproduce(out, runs)
+            wall = time.perf_counter() - t0
+            runs.stage("reporting", "summary.json, bound checks")
+            write_summary(out, key, summary, wall, mode)
+        except KeyboardInterrupt as exc:
+            raise ReproductionInterrupted(key, runs.doing) from exc
+        bar.write(f"[{key}] done in {wall:.1f} s")
+    return summary

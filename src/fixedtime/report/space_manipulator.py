@@ -23,11 +23,10 @@ import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from fixedtime.analysis.metrics import settling_time  # noqa: E402
-from fixedtime.analysis.montecarlo import run_montecarlo  # noqa: E402
 from fixedtime.observers.predefined_time_observer import StandaloneObserver  # noqa: E402
-from fixedtime.report.document import Document  # noqa: E402
+from fixedtime.report.document import INDEX_NAV, Document  # noqa: E402
 from fixedtime.report.reproduce import Claim, Summary, claims_frame  # noqa: E402
-from fixedtime.runner import run  # noqa: E402
+from fixedtime.report.runs import Runs  # noqa: E402
 from fixedtime.scenarios import space_manipulator as sc  # noqa: E402
 from fixedtime.scenarios.registry import resolve  # noqa: E402
 
@@ -490,9 +489,14 @@ def _mc_true_params(ds: xr.Dataset, values: dict) -> list:
     return [sc.plant_params({**values, **json.loads(str(s))}) for s in ds["sample"].values]
 
 
-def reproduce(out_dir: Path) -> Summary:
+N_RUNS = 2 + len(CONTROLLERS) + 1  # runs per reproduction (the Monte Carlo is one)
+
+
+def reproduce(out_dir: Path, runs: Runs | None = None) -> Summary:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    runs = runs or Runs("space-manipulator")
+    rdir = out / "runs"
     walls: dict[str, float] = {}
 
     def timed(key: str, fn: Any) -> Any:
@@ -501,20 +505,17 @@ def reproduce(out_dir: Path) -> Summary:
         walls[key] = time.perf_counter() - t0
         return res
 
-    r4 = timed("fig4", lambda: run("space-manipulator/fig4", None, {}, out / "runs" / "fig4",
-                                   figures=False))  # fmt: skip
-    r5 = timed("fig5", lambda: run("space-manipulator/fig5", None, {}, out / "runs" / "fig5",
-                                   figures=False))  # fmt: skip
+    r4 = timed("fig4", lambda: runs.run("space-manipulator/fig4", None, {}, rdir / "fig4"))
+    r5 = timed("fig5", lambda: runs.run("space-manipulator/fig5", None, {}, rdir / "fig5"))
     arm = {
-        c: timed(f"tables4-6 {c}", lambda c=c: run("space-manipulator/tables4-6", c, {},
-                                                   out / "runs" / "tables4-6" / c, figures=False))
+        c: timed(f"tables4-6 {c}", lambda c=c: runs.run("space-manipulator/tables4-6", c, {},
+                                                        rdir / "tables4-6" / c))
         for c in CONTROLLERS
     }  # fmt: skip
-    mc_dir = out / "runs" / "montecarlo"
-    mc = timed("montecarlo (30 trials)", lambda: run_montecarlo(
-        "space-manipulator/montecarlo", MC_TRIALS, seed=0, chunk=MC_TRIALS, batch=15,
-        scheduler="synchronous", out_dir=mc_dir, progress=False))  # fmt: skip
-    ds_mc = mc.open().load()
+    ds_mc = timed(f"montecarlo ({MC_TRIALS} trials)", lambda: runs.montecarlo(
+        "space-manipulator/montecarlo", MC_TRIALS, rdir / "montecarlo", seed=0, chunk=MC_TRIALS,
+        batch=15, scheduler="synchronous"))  # fmt: skip
+    runs.stage("writing", "f_true, figures and tables")
     v_arm = arm["dobftsmc"].values
     v_mc = resolve(sc.MONTECARLO, "dobftsmc", {})
     ds_dob = arm["dobftsmc"].dataset
@@ -570,7 +571,8 @@ def reproduce(out_dir: Path) -> Summary:
         figure_trials(t_mc, ds_mc.u.values, "u_", "Fig. 14: control torques [N m]",
                       out / "fig14.png"),
     ]  # fmt: skip
-    _document(out, claims, t46, obs_table, trk_table, mc_table, walls, v_arm, v_mc)
+    runs.stage("reporting", "report.md, report.html")
+    _document(out, claims, t46, obs_table, trk_table, mc_table, walls, v_arm, v_mc, runs.replay)
     assert all(p.exists() for p in figs)
     return Summary(PAPER, claims, out)
 
@@ -585,8 +587,12 @@ def _document(
     walls: dict[str, float],
     v_arm: dict,
     v_mc: dict,
+    replay: bool = False,
 ) -> None:
-    doc = Document("Reproduction: DOB-based fixed-time tracking control of a space manipulator")
+    doc = Document(
+        "Reproduction: DOB-based fixed-time tracking control of a space manipulator",
+        nav=INDEX_NAV,
+    )
     doc.text(
         f"Paper: {PAPER}. Scenarios space-manipulator/fig4, /fig5 (standalone observer, "
         "Sec. 4.1), /tables4-6 (DOBFTSMC, FTSMC, ANFTSMC, Sec. 4.2) and /montecarlo "
@@ -649,7 +655,11 @@ def _document(
     ):
         doc.image(name, cap)  # fmt: skip
     doc.table(mc_table)
-    doc.heading("Runtimes (wall, incl. compilation)")
+    if replay:  # runtimes.json keeps the simulated run's numbers
+        doc.heading("Runtimes of this re-render (runs loaded from runs/, not simulated)")
+    else:
+        doc.heading("Runtimes (wall, incl. compilation)")
     doc.bullets([f"{k}: {v:.1f} s" for k, v in walls.items()])
     doc.write(out)
-    (out / "runtimes.json").write_text(json.dumps(walls, indent=2) + "\n")
+    if not replay:
+        (out / "runtimes.json").write_text(json.dumps(walls, indent=2) + "\n")
