@@ -163,34 +163,14 @@ def compare(
     typer.echo(f"wrote {out}/")
 
 
-@app.command()
-def reproduce(
-    paper: Annotated[str, typer.Argument(help="Paper key, or 'all'.")],
-    out: Annotated[Path, typer.Option(help="Output directory.")] = Path("results"),
-) -> None:
-    """Regenerate a paper's figures and tables and a report of its claims."""
-    from fixedtime.report.reproduce import REPRODUCTIONS, reproduce_paper
-
-    keys = sorted(REPRODUCTIONS) if paper == "all" else [paper]
-    for key in keys:
-        if key not in REPRODUCTIONS:
-            _fail(f"unknown paper {key!r}; valid: all, {', '.join(sorted(REPRODUCTIONS))}")
-    failed = []
-    for key in keys:
-        summary = reproduce_paper(key, out / key)
-        typer.echo(summary.text)
-        if not summary.ok:
-            failed.append(key)
-    if failed:
-        typer.echo(f"claims not reproduced in: {', '.join(failed)} (see the reports)", err=True)
-
-
 def _register_subcommands() -> None:
     from fixedtime.cli_bound import register as register_bound
     from fixedtime.cli_montecarlo import register as register_montecarlo
+    from fixedtime.cli_report import register as register_report
 
     register_bound(app)
     register_montecarlo(app)
+    register_report(app)
 
 
 _register_subcommands()
