@@ -12,6 +12,7 @@ import pandas as pd
 Link = tuple[str, str, str]
 INDEX_NAV: list[Link] = [("All papers: results index", "../index.html", "../index.md")]
 THUMB_WIDTH = 240  # px, figure thumbnails
+LONG_WORD = 24  # characters: a longer word in a table cell may be broken anywhere
 
 
 def png_size(path: str | Path) -> tuple[int, int] | None:
@@ -23,6 +24,13 @@ def png_size(path: str | Path) -> tuple[int, int] | None:
     if len(head) < 24 or head[:8] != b"\x89PNG\r\n\x1a\n":
         return None
     return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+
+
+def _td(text: str) -> str:
+    """A cell; one with a word longer than :data:`LONG_WORD` may break anywhere (only
+    those, so short words keep whole while the table fits the page)."""
+    long = any(len(w) > LONG_WORD for w in text.split())
+    return f'<td class="long">{text}</td>' if long else f"<td>{text}</td>"
 
 
 @dataclass
@@ -110,7 +118,7 @@ class Document:
                 df, fmt = value
                 head = "".join(f"<th>{e(str(c))}</th>" for c in df.columns)
                 rows = "".join(
-                    "<tr>" + "".join(f"<td>{e(self._cell(v, fmt))}</td>" for v in r) + "</tr>"
+                    "<tr>" + "".join(_td(e(self._cell(v, fmt))) for v in r) + "</tr>"
                     for r in df.itertuples(index=False)
                 )
                 body.append(
@@ -140,7 +148,7 @@ class Document:
             "line-height:1.45}nav{margin-bottom:1em}"
             "div.table{overflow-x:auto;margin:1em 0}table{border-collapse:collapse;width:100%;"
             "table-layout:auto}td,th{border:1px solid #ccc;padding:.25em .5em;text-align:left;"
-            "vertical-align:top;overflow-wrap:anywhere;word-break:break-word}"
+            "vertical-align:top}td.long{overflow-wrap:anywhere}"
             "th{background:#f3f3f3}img{max-width:100%;height:auto}"
             "div.thumbs{display:flex;flex-wrap:wrap;gap:.5em}"
             "div.thumbs img{border:1px solid #ccc}"
