@@ -124,12 +124,15 @@ class Runs:
         controller = controller or scenario.default_controller
         values = resolve(scenario, controller, overrides)
         path = out_dir / "run.json"
-        if not path.exists() or not (out_dir / "timeseries.nc").exists():
+        if not path.exists():
             raise ReplayError(f"{out_dir} is missing: {self._hint(out_dir)}")
         record = json.loads(path.read_text())
         status = record.get("exit", {}).get("status")
-        if status not in ("completed", "diverged"):
-            raise ReplayError(f"{out_dir} is incomplete (status {status!r}): {self._hint(out_dir)}")
+        if status not in ("completed", "diverged") or not (out_dir / "timeseries.nc").exists():
+            raise ReplayError(
+                f"{out_dir} is unfinished (run.json status {status!r}, interrupted?): "
+                f"{self._hint(out_dir)}"
+            )
         saved = {"scenario": record.get("scenario"), "controller": record.get("controller")}
         diff = _differences(saved, {"scenario": scenario.id, "controller": controller})
         diff += _differences(record.get("parameters", {}), _json(values))
