@@ -1,0 +1,225 @@
+"""The reports and the results index in a real headless browser (Debian's `chromium`).
+
+Each page is loaded from a probe copy (same directory, so relative paths hold) whose
+script records, once the page has loaded, every image's ``complete && naturalWidth > 0``
+and every table's width against its container's and the page's; local links are checked
+in Python; a screenshot is taken. CI installs chromium (.ci/run); without it these tests
+fail rather than skip.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import re
+import shutil
+import subprocess
+from html.parser import HTMLParser
+from pathlib import Path
+from urllib.parse import unquote, urlparse
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+import pytest  # noqa: E402
+
+from fixedtime.report.document import INDEX_NAV, Document, png_size  # noqa: E402
+from fixedtime.report.index import write_index, write_summary  # noqa: E402
+from fixedtime.report.reproduce import Claim, Summary, claims_frame  # noqa: E402
+
+WINDOW = (1280, 2000)
+PROBE = """<script>
+window.addEventListener("load", () => {
+  const page = document.documentElement.clientWidth;
+  const images = [...document.images].map((i) => ({
+    src: i.getAttribute("src"), ok: i.complete && i.naturalWidth > 0}));
+  const tables = [...document.querySelectorAll("table")].map((t) => {
+    const box = t.parentElement.clientWidth;
+    return {width: t.scrollWidth, container: box, page: page,
+            overflows: t.scrollWidth > box + 1 || t.getBoundingClientRect().right > page + 1};
+  });
+  const out = document.createElement("pre");
+  out.id = "probe";
+  out.textContent = JSON.stringify({images, tables, pageWidth: page,
+                                    scrollWidth: document.documentElement.scrollWidth});
+  document.body.appendChild(out);
+});
+</script>"""
+
+
+def chromium() -> str:
+    exe = shutil.which("chromium")
+    if exe is None:
+        pytest.fail("chromium not found: `apt-get install -y chromium` (.ci/run installs it)")
+    return exe
+
+
+def _headless(*args: str) -> subprocess.CompletedProcess:
+    w, h = WINDOW
+    cmd = [chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars"]
+    cmd += [f"--window-size={w},{h}", "--virtual-time-budget=5000", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=True)
+
+
+def probe(page: Path) -> dict:
+    """What the probe script saw on ``page`` after load."""
+    copy = page.with_name(f".probe-{page.name}")
+    copy.write_text(page.read_text().replace("</body>", PROBE + "</body>"))
+    try:
+        dom = _headless("--dump-dom", copy.resolve().as_uri()).stdout
+    finally:
+        copy.unlink()
+    m = re.search(r'<pre id="probe">(.*?)</pre>', dom, re.S)
+    assert m, f"the probe did not run on {page}: {dom[:300]}"
+    return json.loads(html.unescape(m.group(1)))
+
+
+def screenshot(page: Path, png: Path) -> Path:
+    png.parent.mkdir(parents=True, exist_ok=True)
+    _headless(f"--screenshot={png.resolve()}", page.resolve().as_uri())
+    return png
+
+
+class _Refs(HTMLParser):
+    def __init__(self) -> None:
+        super().__init__()
+        self.refs: list[str] = []
+
+    def handle_starttag(self, tag: str, attrs: list) -> None:
+        self.refs += [v for k, v in attrs if k in ("href", "src") and v]
+
+
+def broken_links(page: Path) -> list[str]:
+    """Local href/src (HTML) or link targets (Markdown) of ``page`` that are not files."""
+    if page.suffix == ".md":
+        refs = re.findall(r"\]\(([^)\s]+)\)", page.read_text())
+    else:
+        parser = _Refs()
+        parser.feed(page.read_text())
+        refs = parser.refs
+    local = [r for r in refs if not urlparse(r).scheme and not r.startswith("#")]
+    return [r for r in local if not (page.parent / unquote(r.split("#")[0])).is_file()]
+
+
+def check_page(page: Path) -> dict:
+    """Every image loaded, no table wider than its box or the page, no broken local link."""
+    assert not broken_links(page), (page, broken_links(page))
+    seen = probe(page)
+    assert seen["images"] and all(i["ok"] for i in seen["images"]), seen["images"]
+    assert not [t for t in seen["tables"] if t["overflows"]], seen["tables"]
+    assert seen["scrollWidth"] <= seen["pageWidth"], seen
+    return seen
+
+
+# ----------------------------------------------------------------------------- a tiny tree
+def _figure(path: Path, k: int) -> None:
+    fig, ax = plt.subplots(figsize=(4, 3))
+    ax.plot([0, 1, 2], [0, k, 1])
+    fig.savefig(path, dpi=60)
+    plt.close(fig)
+
+
+def tiny_tree(root: Path) -> Path:
+    """One paper (arm-admittance) built with the real Document and index code."""
+    out = root / "arm-admittance"
+    (out / "runs" / "fig2" / "nsft").mkdir(parents=True)
+    (out / "runs" / "fig2" / "nsft" / "run.json").write_text(
+        json.dumps({"scenario": "arm-admittance/fig2", "controller": "nsft",
+                    "exit": {"status": "completed"}, "wall_time_s": 1.25})
+    )  # fmt: skip
+    for k in (2, 3, 10):
+        _figure(out / f"fig{k}.png", k)
+    claims = [
+        Claim("A claim that holds", "Sec. 1", 0.5, 1.0, True, "s"),
+        Claim("A claim that does not hold, with a long note", "Sec. 2", 2.0, 1.0, False, "s",
+              "x" * 300),
+        Claim("A claim without a verdict", "Sec. 3", "words", "more words"),
+    ]  # fmt: skip
+    doc = Document("Reproduction: a tiny paper", nav=INDEX_NAV)
+    doc.heading("Claims")
+    doc.table(claims_frame(claims))
+    doc.heading("A wide table")
+    doc.table(
+        pd.DataFrame({f"column {i} with a long name": ["/a/long/path/" * 8] for i in range(14)})
+    )
+    for k in (2, 3, 10):
+        doc.image(f"fig{k}.png", f"Fig. {k}")
+    doc.write(out)
+    write_summary(
+        out, "arm-admittance", Summary("manipulator-admittance-rbfnn", claims, out), 3.5, "simulate"
+    )
+    write_index(root)
+    return out
+
+
+@pytest.fixture(scope="module")
+def tree(tmp_path_factory):
+    root = tmp_path_factory.mktemp("results")
+    tiny_tree(root)
+    return root
+
+
+def test_index_and_report_load_fit_and_link(tree):
+    index = check_page(tree / "index.html")
+    assert len(index["images"]) == 3  # the thumbnails
+    assert len(index["tables"]) == 3  # overview, bounds, run times
+    report = check_page(tree / "arm-admittance" / "report.html")
+    assert len(report["images"]) == 3 and len(report["tables"]) == 2
+    for md in (tree / "index.md", tree / "arm-admittance" / "report.md"):
+        assert not broken_links(md), md
+    text = (tree / "index.html").read_text()
+    assert (
+        'href="arm-admittance/report.html"' in text
+        and "../index.html" in (tree / "arm-admittance" / "report.html").read_text()
+    )
+    assert "A claim that does not hold, with a long note (Sec. 2)" in text
+    assert "1 held, 1 not held, 1 n/a" in text
+
+
+def test_thumbnails_have_their_figure_aspect(tree):
+    text = (tree / "index.html").read_text()
+    w, h = png_size(tree / "arm-admittance" / "fig2.png")
+    assert f'width="240" height="{round(240 * h / w)}"' in text
+
+
+def test_screenshot(tree):
+    png = screenshot(tree / "index.html", tree / "index.png")
+    assert png_size(png) == WINDOW
+
+
+def test_a_broken_page_is_detected(tmp_path):
+    page = tmp_path / "bad.html"
+    page.write_text(
+        "<!DOCTYPE html><html><body><img src='missing.png' width='10' height='10'>"
+        "<a href='nowhere.html'>x</a><div><table style='width:3000px'><tr><td>wide</td></tr>"
+        "</table></div></body></html>"
+    )
+    assert broken_links(page) == ["missing.png", "nowhere.html"]
+    seen = probe(page)
+    assert [i["ok"] for i in seen["images"]] == [False]
+    assert [t["overflows"] for t in seen["tables"]] == [True]
+    with pytest.raises(AssertionError):
+        check_page(page)
+
+
+# ----------------------------------------------------------------------------- the real thing
+@pytest.mark.slow
+def test_reproduced_reports_in_the_browser(tmp_path):
+    """A real reproduction (arm-admittance, the fastest), its re-render from the saved runs,
+    every page in the browser; screenshots for the docs land in results/."""
+    from fixedtime.report.reproduce import reproduce_paper
+
+    reproduce_paper("arm-admittance", tmp_path / "arm-admittance")
+    write_index(tmp_path)
+    first = (tmp_path / "arm-admittance" / "report.md").read_text()
+    reproduce_paper("arm-admittance", tmp_path / "arm-admittance", mode="replay")
+    write_index(tmp_path)
+    assert (tmp_path / "arm-admittance" / "report.md").read_text() == first
+    for page in (tmp_path / "index.html", tmp_path / "arm-admittance" / "report.html"):
+        check_page(page)
+    shots = Path(__file__).resolve().parents[1] / "results"
+    assert png_size(screenshot(tmp_path / "index.html", shots / "index.png")) == WINDOW
+    report = screenshot(tmp_path / "arm-admittance" / "report.html", shots / "report.png")
+    assert png_size(report) == WINDOW
