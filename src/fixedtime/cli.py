@@ -108,6 +108,27 @@ def params(
         typer.echo(f"{key:<28} {value:<24} {p['unit']:<10} {p['source']}")
 
 
+DryRunOpt = Annotated[
+    bool,
+    typer.Option(
+        "--dry-run", help="Resolve, validate and print the plan (steps, memory, time); no run."
+    ),
+]
+PlanJsonOpt = Annotated[bool, typer.Option("--json", help="With --dry-run: the plan as JSON.")]
+INTERRUPTED = 130  # the shell's code for a process ended by SIGINT
+
+
+def _interrupted(what: str, where: Path, resume: str) -> None:
+    typer.echo(f"\ninterrupted: {what}; what was written is in {where}/. {resume}", err=True)
+    raise typer.Exit(code=INTERRUPTED)
+
+
+def _print_plan(plan, as_json: bool) -> None:
+    from fixedtime.plan import dumps
+
+    typer.echo(dumps(plan) if as_json else plan.text())
+
+
 @app.command()
 def run(
     scenario_id: Annotated[str, typer.Argument(metavar="ID")],
@@ -115,6 +136,8 @@ def run(
     set_: SetOpt = None,
     out: Annotated[Path | None, typer.Option(help="Output directory.")] = None,
     plugin: PluginOpt = None,
+    dry_run: DryRunOpt = False,
+    as_json: PlanJsonOpt = False,
 ) -> None:
     """Run one scenario with one controller; writes run.json, timeseries.nc, metrics, figures."""
     from fixedtime.runner import run as run_scenario
@@ -125,8 +148,22 @@ def run(
 
     scenario = _guard(get_scenario, scenario_id)
     name = controller or scenario.default_controller
+    if dry_run:
+        from fixedtime.plan import plan_run
+        from fixedtime.scenarios.registry import prepare
+
+        sc, name, values, exp = _guard(prepare, scenario_id, name, overrides)
+        _print_plan(plan_run(sc, name, values, exp), as_json)
+        return
     out = out or Path("results") / scenario_id / name
-    result = _guard(run_scenario, scenario_id, name, overrides, out)
+    try:
+        result = _guard(run_scenario, scenario_id, name, overrides, out)
+    except KeyboardInterrupt:
+        _interrupted(
+            f"run {scenario_id} ({name}), run.json has status 'interrupted' and the stage",
+            out,
+            "Rerun the same command to run it again.",
+        )
     _report_exit(result.dataset)
     typer.echo(f"wrote {out}/ (run.json, timeseries.nc, metrics.csv, metrics.json, figures)")
 
@@ -150,15 +187,29 @@ def compare(
     set_: SetOpt = None,
     out: Annotated[Path | None, typer.Option(help="Output directory.")] = None,
     plugin: PluginOpt = None,
+    dry_run: DryRunOpt = False,
+    as_json: PlanJsonOpt = False,
+    progress: Annotated[bool, typer.Option(help="Show progress on stderr.")] = True,
 ) -> None:
     """Same plant, disturbance, initial state and metrics for several controllers."""
-    from fixedtime.report.compare import compare_controllers
+    from fixedtime.report.compare import compare_controllers, plan_comparison
 
     _plugins(plugin)
     names = [c.strip() for c in controllers.split(",") if c.strip()]
     overrides = _guard(parse_assignments, set_)
+    if dry_run:
+        _print_plan(_guard(plan_comparison, scenario_id, names, overrides), as_json)
+        return
     out = out or Path("results") / scenario_id / "compare"
-    table = _guard(compare_controllers, scenario_id, names, overrides, out)
+    try:
+        table = _guard(compare_controllers, scenario_id, names, overrides, out, progress)
+    except KeyboardInterrupt:
+        _interrupted(
+            f"compare {scenario_id}: finished controllers are complete in their directories,"
+            " the one running has run.json status 'interrupted'",
+            out,
+            "Rerun the same command to compare again.",
+        )
     typer.echo(table.to_string(index=False))
     typer.echo(f"wrote {out}/")
 

@@ -4,17 +4,26 @@ Order of writing in ``DIR``: ``run.json`` (status "running", parameters, seeds,
 versions) before the simulation; ``timeseries.nc`` as soon as it ends; then
 ``metrics.json``/``metrics.csv`` and figures; ``run.json`` is rewritten with the exit
 status. A diverged trial is reported loudly and everything computed is kept.
+
+A run whose log would not fit in memory is refused before anything is written (see
+:mod:`fixedtime.plan`). Ctrl-C (KeyboardInterrupt) is honoured even inside a compiled
+simulation (it runs in a worker thread the main thread waits on): ``run.json`` is
+rewritten with status "interrupted", the stage and the time, and the interrupt is
+re-raised for the caller to exit with 130.
 """
 
 from __future__ import annotations
 
+import datetime as _dt
 import json
+import os
 import platform
+import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import jax
 import numpy as np
@@ -23,9 +32,37 @@ import xarray as xr
 
 import fixedtime
 from fixedtime.analysis.metrics import metrics_table
+from fixedtime.plan import check_memory, plan_run
 from fixedtime.scenarios.registry import Experiment, Scenario, prepare
 from fixedtime.sim.loop import simulate, simulate_batch
 from fixedtime.sim.results import git_commit, save_netcdf, to_dataset, to_jsonable
+
+T = TypeVar("T")
+
+
+def interruptible(fn: Callable[..., T], *args: Any, **kwargs: Any) -> T:
+    """``fn(*args, **kwargs)`` in a daemon thread, so that Ctrl-C reaches the main thread
+    while XLA computes (a blocking wait on a compiled program does not return to Python
+    until it ends). On KeyboardInterrupt the thread is abandoned: exit the process soon."""
+    box: dict[str, Any] = {}
+
+    def target() -> None:
+        try:
+            box["value"] = fn(*args, **kwargs)
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the caller's thread
+            box["error"] = exc
+
+    worker = threading.Thread(target=target, name="fixedtime-simulate", daemon=True)
+    worker.start()
+    while worker.is_alive():
+        worker.join(0.1)
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
+
+
+def now() -> str:
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
 @dataclass(frozen=True)
@@ -76,7 +113,16 @@ def scenario_metrics(scenario: Scenario, ds: xr.Dataset, values: Mapping[str, An
 
 
 def _write_json(path: Path, obj: Any) -> None:
-    path.write_text(json.dumps(to_jsonable(obj), indent=2) + "\n")
+    """Write atomically (a temporary file renamed), so an interrupt leaves a readable file."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(to_jsonable(obj), indent=2) + "\n")
+    os.replace(tmp, path)
+
+
+def _save_netcdf(ds: xr.Dataset, path: Path) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    save_netcdf(ds, tmp)
+    os.replace(tmp, path)
 
 
 def exit_summary(ds: xr.Dataset) -> dict[str, Any]:
@@ -100,10 +146,17 @@ def run(
     overrides: Mapping[str, Any] | None = None,
     out_dir: str | Path | None = None,
     figures: bool = True,
+    check: bool = True,
+    on_stage: Callable[[str], None] | None = None,
 ) -> RunResult:
     """Prepare (validate), simulate, and write ``run.json``, ``timeseries.nc``,
-    ``metrics.json``, ``metrics.csv`` and figures into ``out_dir`` (if given)."""
+    ``metrics.json``, ``metrics.csv`` and figures into ``out_dir`` (if given).
+
+    ``check`` refuses (SettingError) a run whose estimated memory exceeds what the machine
+    has; ``on_stage(name)`` is told "compiling", "writing", "reporting" as they start."""
     scenario, controller, values, exp = prepare(scenario_id, controller, overrides)
+    if check:
+        check_memory(plan_run(scenario, controller, values, exp, timed=False))
     out = Path(out_dir) if out_dir is not None else None
     record = {
         "scenario": scenario.id,
@@ -114,29 +167,48 @@ def run(
         "seeds": dict(exp.attrs).get("seeds"),
         "versions": versions(),
         "sim_config": exp.config,
-        "exit": {"status": "running"},
+        "exit": {"status": "running", "started": now()},
     }
+    stage = on_stage or (lambda name: None)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         _write_json(out / "run.json", record)
     t0 = time.perf_counter()
-    ds = simulate_experiment(
-        exp, {"scenario": scenario.id, "controller": controller, "values": values}
-    )
-    wall = time.perf_counter() - t0
-    if scenario.derive is not None:
-        ds = scenario.derive(ds, values)
-    if out is not None:
-        save_netcdf(ds, out / "timeseries.nc")
-    metrics = scenario_metrics(scenario, ds, values)
-    record["exit"] = exit_summary(ds)
-    record["wall_time_s"] = wall
-    if out is not None:
-        metrics.to_csv(out / "metrics.csv", index=False)
-        (out / "metrics.json").write_text(metrics.to_json(orient="records", indent=2) + "\n")
-        _write_json(out / "run.json", record)
-        if figures:
-            from fixedtime.report.figures import plot_run
+    current = "compiling and simulating"
+    try:
+        stage("compiling")
+        attrs = {"scenario": scenario.id, "controller": controller, "values": values}
+        ds = interruptible(simulate_experiment, exp, attrs)
+        wall = time.perf_counter() - t0
+        if scenario.derive is not None:
+            ds = scenario.derive(ds, values)
+        current = "writing timeseries.nc"
+        stage("writing")
+        if out is not None:
+            _save_netcdf(ds, out / "timeseries.nc")
+        current = "computing metrics"
+        metrics = scenario_metrics(scenario, ds, values)
+        record["exit"] = {**exit_summary(ds), "started": record["exit"]["started"], "ended": now()}
+        record["wall_time_s"] = wall
+        if out is not None:
+            current = "writing metrics and figures"
+            metrics.to_csv(out / "metrics.csv", index=False)
+            (out / "metrics.json").write_text(metrics.to_json(orient="records", indent=2) + "\n")
+            _write_json(out / "run.json", record)
+            if figures:
+                from fixedtime.report.figures import plot_run
 
-            plot_run({controller: ds}, out, title=f"{scenario.id}: {controller}")
+                stage("reporting")
+                plot_run({controller: ds}, out, title=f"{scenario.id}: {controller}")
+    except KeyboardInterrupt:
+        if out is not None:
+            record["exit"] = {
+                **dict(record["exit"]),
+                "status": "interrupted",
+                "interrupted": now(),
+                "stage": current,
+                "elapsed_s": round(time.perf_counter() - t0, 3),
+            }
+            _write_json(out / "run.json", record)
+        raise
     return RunResult(scenario, controller, values, ds, metrics, out, wall)
