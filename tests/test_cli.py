@@ -33,6 +33,7 @@ def test_params_lists_value_unit_source():
     res = invoke("params", "arm-admittance/fig2", "--controller", "nsft", "--json")
     assert res.exit_code == 0, res.output
     table = json.loads(res.output)
+    rule = table["torque_limit"].pop("rule")
     assert table["torque_limit"] == {
         "value": 50.0,
         "unit": "N m",
@@ -40,6 +41,11 @@ def test_params_lists_value_unit_source():
         "help": "per-joint saturation",
     }
     assert table["nsft.K4"]["value"] == [2.0, 5.0]
+    # the rule as data and as JSON Schema: a form built from it admits inf, refuses 0
+    assert rule["kind"] == "real" and rule["gt"] == 0 and rule["finite"] is False
+    assert rule["json_schema"]["exclusiveMinimum"] == 0
+    k4 = table["nsft.K4"]["rule"]["json_schema"]
+    assert k4["type"] == "array" and k4["minItems"] == k4["maxItems"] == 2
 
 
 def test_run_writes_every_output(tmp_path):
@@ -68,7 +74,7 @@ def test_run_writes_every_output(tmp_path):
         (("run", "arm-admittance/fig2", "--controller", "pid"), "valid controllers:"),
         (("run", "arm-admittance/fig2", "--set", "nope=1"), "valid keys:"),
         (("run", "arm-admittance/fig2", "--set", "nsft.theta=0.5"), "theta"),
-        (("run", "arm-admittance/fig2", "--set", "dt=-1"), "dt must be > 0"),
+        (("run", "arm-admittance/fig2", "--set", "dt=-1"), "dt: expected a real > 0 (s), got -1"),
         (("run", "arm-admittance/fig2", "--set", "t_final"), "KEY=VALUE"),
         (("params", "no-such/scenario"), "valid scenarios"),
         (("compare", "arm-admittance/fig2", "--controllers", "nsft,zzz"), "valid controllers"),
@@ -84,7 +90,7 @@ def test_refusals_name_the_rule(args, needle):
 def test_values_are_parsed_not_evaluated(tmp_path):
     res = invoke("run", "arm-admittance/fig2", "--set", "disturbance=__import__('os')")
     assert res.exit_code != 0
-    assert "disturbance must be one of" in res.output
+    assert 'disturbance: expected one of "paper", "none", got "__import__' in res.output
 
 
 def test_compare_one_table(tmp_path):

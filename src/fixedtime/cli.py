@@ -84,7 +84,8 @@ def params(
     as_json: Annotated[bool, typer.Option("--json")] = False,
     plugin: PluginOpt = None,
 ) -> None:
-    """Every settable key of a scenario with its value, unit and source."""
+    """Every settable key of a scenario: value, unit, source and what it accepts (``--json``
+    adds each key's rule as data and as JSON Schema, for forms and grids)."""
     from fixedtime.scenarios.registry import all_params, controllers_for, get_scenario
     from fixedtime.sim.results import to_jsonable
 
@@ -99,6 +100,7 @@ def params(
                 "unit": p.unit,
                 "source": p.source,
                 "help": p.help,
+                "rule": p.rule.describe(),
             }
     if as_json:
         typer.echo(json.dumps(table, indent=2))
@@ -106,6 +108,7 @@ def params(
     for key, p in table.items():
         value = json.dumps(p["value"])
         typer.echo(f"{key:<28} {value:<24} {p['unit']:<10} {p['source']}")
+        typer.echo(f"{'':<28} expects {p['rule']['expected']}")
 
 
 DryRunOpt = Annotated[

@@ -13,6 +13,7 @@ Every key below is settable with ``--set KEY=VALUE``; ``fixedtime params ID`` li
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -31,7 +32,7 @@ from fixedtime.disturbances.signals import Pulse
 from fixedtime.observers.rbf import ArmRBFModel, GaussianRBF
 from fixedtime.plants.actuators import Actuator
 from fixedtime.plants.arm2 import Arm2, ArmParams
-from fixedtime.references.admittance import AdmittanceReference
+from fixedtime.references.admittance import JACOBIAN_AT, START_AT, AdmittanceReference
 from fixedtime.references.joint import ConstantJointReference
 from fixedtime.references.trajectories import ArmExponentialReference
 from fixedtime.scenarios.registry import (
@@ -43,7 +44,16 @@ from fixedtime.scenarios.registry import (
     register_scenario,
     sim_config,
 )
-from fixedtime.settings import SettingError
+from fixedtime.scenarios.schema import (
+    Spec,
+    choice,
+    nonnegative,
+    odd,
+    positive,
+    real,
+    reals,
+    vector,
+)
 from fixedtime.sim.loop import ClosedLoop
 
 PAPER = "manipulator-admittance-rbfnn"
@@ -58,32 +68,52 @@ def joint_error(ref: Any, y: Any) -> Any:
 
 # ----------------------------------------------------------------------------- controllers
 _G, _R, _T = NSFTGains(), ArmRBFModel(), TSMGains()  # defaults live in the dataclasses
+_FYM = "Feng, Yu & Man 2002, eq. 5"
+
+
+def _GAIN2(source: str = "") -> Spec:
+    """A diagonal gain of the 2-link arm: two reals >= 0."""
+    return vector(2, ge=0, source=source)
+
+
 NSFT_KEYS: dict[str, Param] = {
-    "theta": Param(_G.theta, "rad", S4, "switching threshold of h, in (0, exp(-1)), eq. 17"),
-    "rho": Param(_G.rho, "", S4, "exponent of h, rho = 1 - theta, eq. 17"),
-    "alpha": Param(_G.alpha, "", S4, "exponent of the manifold, > 1, eq. 20"),
-    "K1": Param(_G.K1, "1/s", f"{S4} (printed [5 0; 5 0]: diag)", "eq. 20"),
-    "K2": Param(_G.K2, "1/s", f"{S4} (diag)", "eq. 20"),
-    "K3": Param(_G.K3, "N m", f"{S4} (diag)", "eq. 25"),
-    "K4": Param(_G.K4, "N m", f"{S4} (printed [2 0; 5 0]: diag)", "eq. 25"),
-    "K5": Param(_G.K5, "N m s/rad", f"{S4} (diag)", "eq. 26"),
-    "K6": Param(_G.K6, "N m", f"{S4} (diag)", "robust term, eq. 26"),
-    "beta1": Param(_G.beta1, "", S4, "in (0, 1), eq. 25"),
-    "beta2": Param(_G.beta2, "", S4, "> 1, eq. 25"),
+    "theta": Param(
+        _G.theta,
+        "rad",
+        S4,
+        "switching threshold of h, eq. 17",
+        real(gt=0, lt=math.exp(-1.0), source="eq. 17"),
+    ),
+    "rho": Param(
+        _G.rho, "", S4, "exponent of h, rho = 1 - theta, eq. 17", real(gt=0, lt=1, source="eq. 17")
+    ),
+    "alpha": Param(
+        _G.alpha, "", S4, "exponent of the manifold, eq. 20", real(gt=1, source="eq. 20")
+    ),
+    "K1": Param(_G.K1, "1/s", f"{S4} (printed [5 0; 5 0]: diag)", "eq. 20", _GAIN2("eq. 20")),
+    "K2": Param(_G.K2, "1/s", f"{S4} (diag)", "eq. 20", _GAIN2("eq. 20")),
+    "K3": Param(_G.K3, "N m", f"{S4} (diag)", "eq. 25", _GAIN2("eq. 25")),
+    "K4": Param(_G.K4, "N m", f"{S4} (printed [2 0; 5 0]: diag)", "eq. 25", _GAIN2("eq. 25")),
+    "K5": Param(_G.K5, "N m s/rad", f"{S4} (diag)", "eq. 26", _GAIN2("eq. 26")),
+    "K6": Param(_G.K6, "N m", f"{S4} (diag)", "robust term, eq. 26", _GAIN2("eq. 26")),
+    "beta1": Param(_G.beta1, "", S4, "eq. 25", real(gt=0, lt=1, source="eq. 25")),
+    "beta2": Param(_G.beta2, "", S4, "eq. 25", real(gt=1, source="eq. 25")),
 }
 RBF_KEYS: dict[str, Param] = {
-    "centers": Param(_R.basis_M.centers, "", "Sec. IV-B", "sigma of eq. 8, per input"),
-    "width": Param(_R.basis_M.width, "", "Sec. IV-B", "varrho of eq. 8"),
+    "centers": Param(_R.basis_M.centers, "", "Sec. IV-B", "sigma of eq. 8, per input", reals()),
+    "width": Param(_R.basis_M.width, "", "Sec. IV-B", "varrho of eq. 8", positive("eq. 8")),
     **{
-        k: Param(getattr(_R, k), "", "Sec. IV-B", "eq. 28")
+        k: Param(getattr(_R, k), "", "Sec. IV-B", "eq. 28", positive("eq. 28"))
         for k in ("eps_M", "eps_C", "eps_G", "P_M", "P_C", "P_G")
     },
 }
 TSM_KEYS: dict[str, Param] = {
-    "p": Param(_T.p, "", "Feng, Yu & Man 2002 example", "odd, 1 < p/q < 2"),
-    "q": Param(_T.q, "", "Feng, Yu & Man 2002 example", "odd"),
-    "beta": Param(_T.beta, "", "our choice (docs/assumptions.md)", "s = e + sig^(p/q)(e')/beta"),
-    "K": Param(_T.K, "rad/s^2", "our choice (docs/assumptions.md)", "switching gain"),
+    "p": Param(_T.p, "", "Feng, Yu & Man 2002 example", "1 < p/q < 2", odd(_FYM)),
+    "q": Param(_T.q, "", "Feng, Yu & Man 2002 example", "", odd(_FYM)),
+    "beta": Param(
+        _T.beta, "", "our choice (docs/assumptions.md)", "s = e + sig^(p/q)(e')/beta", positive()
+    ),
+    "K": Param(_T.K, "rad/s^2", "our choice (docs/assumptions.md)", "switching gain", _GAIN2()),
 }
 
 
@@ -146,29 +176,46 @@ register_controller(
 # ----------------------------------------------------------------------------- scenarios
 def _common(t_final: float, output_dt: float, disturbance: str) -> dict[str, Param]:
     return {
-        "t_final": Param(t_final, "s", "our choice (Figs. 2-5 have no printed horizon)"),
-        "dt": Param(1e-3, "s", "our choice", "RK4 step of the closed loop"),
-        "output_dt": Param(output_dt, "s", "our choice", "logging interval"),
-        "L": Param((2.9, 0.76, 0.87, 3.04, 0.87), "SI", S4, "lumped parameters of M, C, G"),
+        "t_final": Param(
+            t_final, "s", "our choice (Figs. 2-5 have no printed horizon)", "", positive()
+        ),
+        "dt": Param(1e-3, "s", "our choice", "RK4 step of the closed loop", positive()),
+        "output_dt": Param(output_dt, "s", "our choice", "logging interval", positive()),
+        "L": Param(
+            (2.9, 0.76, 0.87, 3.04, 0.87),
+            "SI",
+            S4,
+            "lumped parameters of M, C, G",
+            vector(5, gt=0, source="eq. 1"),
+        ),
         "L_scale": Param(
             (1.0, 1.0, 1.0, 1.0, 1.0),
             "",
             "our choice",
             "true plant L = L x L_scale (not the model)",
+            vector(5, gt=0),
         ),
-        "g": Param(9.81, "m/s^2", S4),
-        "l2": Param(1.0, "m", "our choice (docs/assumptions.md)", "link-2 length (kinematics)"),
-        "model_scale": Param(1.0, "", "our choice", "controller's model = scale x true L"),
-        "torque_limit": Param(50.0, "N m", "Sec. IV-B", "per-joint saturation"),
-        "disturbance": Param(disturbance, "", "Sec. IV-B", "'paper' or 'none'"),
-        "settling_band": Param(1e-2, "rad", "our choice", "band of the settling-time metric"),
+        "g": Param(9.81, "m/s^2", S4, "", positive()),
+        "l2": Param(
+            1.0, "m", "our choice (docs/assumptions.md)", "link-2 length (kinematics)", positive()
+        ),
+        "model_scale": Param(
+            1.0, "", "our choice", "controller's model = scale x true L", positive()
+        ),
+        "torque_limit": Param(
+            50.0, "N m", "Sec. IV-B", "per-joint saturation", positive(finite=False)
+        ),
+        "disturbance": Param(
+            disturbance, "", "Sec. IV-B", "d(t) of Sec. IV-B or none", choice("paper", "none")
+        ),
+        "settling_band": Param(
+            1e-2, "rad", "our choice", "band of the settling-time metric", positive()
+        ),
     }
 
 
 def _plant_params(v: Mapping[str, Any]) -> ArmParams:
     """The true arm: L x L_scale (Monte Carlo perturbs L_scale)."""
-    if len(v["L_scale"]) != 5:
-        raise SettingError("L_scale must have 5 components, one per L_i")
     L = tuple(float(x) * float(s) for x, s in zip(v["L"], v["L_scale"], strict=True))
     return ArmParams(L=L, g=float(v["g"]), l2=float(v["l2"]))
 
@@ -190,10 +237,7 @@ def _context(v: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _disturbance(name: str) -> Any:
-    table = {"paper": PAPER_DISTURBANCE, "none": NO_DISTURBANCE}
-    if name not in table:
-        raise SettingError(f"disturbance must be one of {sorted(table)} (got {name!r})")
-    return table[name]
+    return {"paper": PAPER_DISTURBANCE, "none": NO_DISTURBANCE}[name]
 
 
 def _metrics(ds: Any, v: Mapping[str, Any]) -> Any:
@@ -203,10 +247,7 @@ def _metrics(ds: Any, v: Mapping[str, Any]) -> Any:
 
 
 def _x0(v: Mapping[str, Any]) -> np.ndarray:
-    x0 = np.concatenate([np.asarray(v["q0"], float), np.asarray(v["qdot0"], float)])
-    if x0.shape != (4,):
-        raise SettingError("q0 and qdot0 must have 2 components each")
-    return x0
+    return np.concatenate([np.asarray(v["q0"], float), np.asarray(v["qdot0"], float)])
 
 
 def _build_fig2(v: Mapping[str, Any], controller: Any, name: str) -> Experiment:
@@ -277,15 +318,41 @@ FIG3_5 = register_scenario(
             "q0": Param((0.6, 1.8), "rad", "Sec. IV-B"),
             "qdot0": Param((0.0, 0.0), "rad/s", "Sec. IV-B"),
             "tau_e": Param((2.0, 0.0), "N m", "Sec. IV-B", "external torque"),
-            "tau_e_on": Param(8.0, "s", "Sec. IV-B"),
-            "tau_e_off": Param(16.0, "s", "Sec. IV-B"),
-            "D_A": Param((3.0, 3.0), "kg", "Sec. IV-B (diag)", "admittance mass, eq. 6"),
-            "C_A": Param((30.0, 30.0), "N s/m", "Sec. IV-B (diag)", "admittance damping, eq. 6"),
-            "G_A": Param((20.0, 20.0), "N/m", "Sec. IV-B (diag)", "admittance stiffness, eq. 6"),
-            "admittance_start": Param("measured", "", "our choice", "q_r(0) = q(0) or q_d(0)"),
-            "admittance_jacobian": Param("measured", "", "eq. 7 as printed", "J(q) or J(q_r)"),
+            "tau_e_on": Param(8.0, "s", "Sec. IV-B", "", nonnegative()),
+            "tau_e_off": Param(16.0, "s", "Sec. IV-B", "", nonnegative()),
+            "D_A": Param(
+                (3.0, 3.0),
+                "kg",
+                "Sec. IV-B (diag)",
+                "admittance mass",
+                vector(2, gt=0, source="eq. 6"),
+            ),
+            "C_A": Param(
+                (30.0, 30.0),
+                "N s/m",
+                "Sec. IV-B (diag)",
+                "admittance damping",
+                vector(2, gt=0, source="eq. 6"),
+            ),
+            "G_A": Param(
+                (20.0, 20.0),
+                "N/m",
+                "Sec. IV-B (diag)",
+                "admittance stiffness",
+                vector(2, gt=0, source="eq. 6"),
+            ),
+            "admittance_start": Param(
+                "measured", "", "our choice", "q_r(0) = q(0) or q_d(0)", choice(*START_AT)
+            ),
+            "admittance_jacobian": Param(
+                "measured", "", "eq. 7 as printed", "J(q) or J(q_r)", choice(*JACOBIAN_AT)
+            ),
             "admittance_force_sign": Param(
-                -1.0, "", "eq. 6 as printed", "sign of F_e in eq. 6; +1 yields to the push"
+                -1.0,
+                "",
+                "eq. 6 as printed",
+                "sign of F_e in eq. 6; +1 yields to the push",
+                choice(-1.0, 1.0, source="eq. 6"),
             ),
         },
         paper_controllers=("nsft-rbf",),

@@ -57,6 +57,18 @@ from fixedtime.scenarios.registry import (
     register_scenario,
     sim_config,
 )
+from fixedtime.scenarios.schema import (
+    Spec,
+    any_of,
+    choice,
+    integer,
+    nonnegative,
+    positive,
+    real,
+    reals,
+    vector,
+    vectors,
+)
 from fixedtime.settings import SettingError
 from fixedtime.sim.loop import ClosedLoop
 
@@ -67,24 +79,46 @@ OURS = "our choice (docs/assumptions.md (quadrotor_scenarios))"
 RAD2_TO_DEG2 = (180.0 / math.pi) ** 2
 TABLE1_XI = ((2.0,) * 3, (4.0,) * 3, (5.0,) * 3, (8.0,) * 3)  # Sec. 4.1, cases 1-4
 FIG6_X0 = (-2.0, -1.0, 2.0, 3.0)  # Sec. 4.2, eta0 = c [1, 1, 1] (signs restored, ours)
+_CASE = any_of(integer(ge=1), choice("all"))  # the upper bound is the number of cases
+
+
+def _GAIN3(source: str) -> Spec:
+    return vector(3, gt=0, source=source)
+
 
 # ----------------------------------------------------------------------------- controllers
 _N = QuadrotorNFTBS(sample_time=None)
 _TD = {"td_eta": _N.td_eta, "td_rho": _N.td_rho, "td_att": _N.td_att}
 NFTBS_KEYS: dict[str, Param] = {
-    "xi_eta1": Param(_N.eta.xi1, "m/s^2", "Sec. 4.1 / Table 2 (k21 + xi1 = 5)", "eq. 17"),
-    "k21_eta": Param(_N.eta.k21, "m/s^2", OURS, "eq. 17 (Table 2 gives only k21 + xi1)"),
-    "xi_rho1": Param(_N.rho.xi1, "rad/s^2", OURS, "eq. 25 (Table 2: k21 + xi1 = 40)"),
-    "k21_rho": Param(_N.rho.k21, "rad/s^2", OURS, "eq. 25"),
+    "xi_eta1": Param(
+        _N.eta.xi1, "m/s^2", "Sec. 4.1 / Table 2 (k21 + xi1 = 5)", "eq. 17", _GAIN3("eq. 17")
+    ),
+    "k21_eta": Param(
+        _N.eta.k21, "m/s^2", OURS, "eq. 17 (Table 2 gives only k21 + xi1)", _GAIN3("eq. 17")
+    ),
+    "xi_rho1": Param(
+        _N.rho.xi1, "rad/s^2", OURS, "eq. 25 (Table 2: k21 + xi1 = 40)", _GAIN3("eq. 25")
+    ),
+    "k21_rho": Param(_N.rho.k21, "rad/s^2", OURS, "eq. 25", _GAIN3("eq. 25")),
     **{
-        k: Param((td.r1, td.r2, td.mu), "", OURS, f"(r1, r2, mu) of the TD, eq. 15/23 ({k})")
+        k: Param(
+            (td.r1, td.r2, td.mu),
+            "",
+            OURS,
+            f"(r1, r2, mu) of the TD, eq. 15/23 ({k})",
+            vector(3, gt=0, source="eq. 15/23"),
+        )
         for k, td in _TD.items()
     },
     "discretisation": Param(
-        _N.discretisation, "", OURS, "TDs/FTDOs at control_dt: 'implicit' or 'explicit' Euler"
+        _N.discretisation,
+        "",
+        OURS,
+        "TDs/FTDOs at control_dt: implicit or explicit Euler",
+        choice("implicit", "explicit"),
     ),
-    "t_eta": Param(_N.obs_eta.t_c, "s", OURS, "time constant of z_eta3, eq. 11"),
-    "t_rho": Param(_N.obs_rho.t_c, "s", OURS, "time constant of z_rho3, eq. 19"),
+    "t_eta": Param(_N.obs_eta.t_c, "s", OURS, "time constant of z_eta3", positive("eq. 11")),
+    "t_rho": Param(_N.obs_rho.t_c, "s", OURS, "time constant of z_rho3", positive("eq. 19")),
 }
 
 
@@ -153,32 +187,52 @@ register_controller(
 def _common(t_final: float, disturbance: str, failure: bool) -> dict[str, Param]:
     d = QuadrotorFig3Disturbance()
     return {
-        "t_final": Param(t_final, "s", "Sec. 4 (windows of eq. 30-31)"),
-        "dt": Param(5e-3, "s", "Sec. 4 (200 Hz)", "plant RK4 step (divides control_dt)"),
-        "control_dt": Param(5e-3, "s", "Sec. 4 (200 Hz)", "controller period (Euler steps)"),
-        "output_dt": Param(1e-2, "s", OURS, "logging interval"),
-        "mass": Param(0.8, "kg", S4),
-        "inertia": Param((3.5e-3, 3.5e-3, 7.0e-3), "kg m^2", S4, "principal moments of J"),
-        "k_t": Param(0.00075, "N s/m", S4),
-        "k_r": Param(0.0005, "N m s/rad", S4),
-        "g": Param(9.81, "m/s^2", S4),
-        "u_f_max": Param(30.0, "N", S4, "thrust bound"),
-        "tau_max": Param((15.0, 15.0, 15.0), "N m", S4, "torque bounds"),
-        "mass_scale": Param(1.0, "", OURS, "true plant mass = mass x scale (not the model)"),
-        "inertia_scale": Param(1.0, "", OURS, "true plant J = J x scale (not the model)"),
-        "disturbance": Param(disturbance, "", "Sec. 4.1 / 4.3 (Fig. 3)", "'fig3' or 'none'"),
+        "t_final": Param(t_final, "s", "Sec. 4 (windows of eq. 30-31)", "", positive()),
+        "dt": Param(
+            5e-3, "s", "Sec. 4 (200 Hz)", "plant RK4 step (divides control_dt)", positive()
+        ),
+        "control_dt": Param(
+            5e-3, "s", "Sec. 4 (200 Hz)", "controller period (Euler steps)", positive()
+        ),
+        "output_dt": Param(1e-2, "s", OURS, "logging interval", positive()),
+        "mass": Param(0.8, "kg", S4, "", positive()),
+        "inertia": Param(
+            (3.5e-3, 3.5e-3, 7.0e-3), "kg m^2", S4, "principal moments of J", vector(3, gt=0)
+        ),
+        "k_t": Param(0.00075, "N s/m", S4, "", nonnegative()),
+        "k_r": Param(0.0005, "N m s/rad", S4, "", nonnegative()),
+        "g": Param(9.81, "m/s^2", S4, "", positive()),
+        "u_f_max": Param(30.0, "N", S4, "thrust bound", positive()),
+        "tau_max": Param((15.0, 15.0, 15.0), "N m", S4, "torque bounds", vector(3, gt=0)),
+        "mass_scale": Param(
+            1.0, "", OURS, "true plant mass = mass x scale (not the model)", positive()
+        ),
+        "inertia_scale": Param(
+            1.0, "", OURS, "true plant J = J x scale (not the model)", positive()
+        ),
+        "disturbance": Param(
+            disturbance, "", "Sec. 4.1 / 4.3 (Fig. 3)", "Fig. 3's d or none", choice("fig3", "none")
+        ),
         "d_sin_amp": Param(d.sin_amp, "N", OURS, "sinusoidal piece of d_eta"),
         "d_sin_freq": Param(d.sin_freq, "rad/s", OURS),
         "d_sin_phase": Param(d.sin_phase, "rad", OURS, "random in Monte Carlo"),
         "d_const": Param(d.const, "N", OURS, "constant piece of d_eta"),
         "d_ramp_slope": Param(d.ramp_slope, "N/s", OURS, "linear time-varying piece"),
-        "d_ramp_cap": Param(d.ramp_cap, "N", OURS, "bound of the linear piece"),
+        "d_ramp_cap": Param(d.ramp_cap, "N", OURS, "bound of the linear piece", vector(3, ge=0)),
         "d_rho_amp": Param(d.rho_amp, "N m", OURS, "rotational sinusoid"),
         "d_rho_freq": Param(d.rho_freq, "rad/s", OURS),
         "d_rho_phase": Param(d.rho_phase, "rad", OURS, "random in Monte Carlo"),
         "d_rho_const": Param(d.rho_const, "N m", OURS),
-        "failure_E": Param(0.5 if failure else 1.0, "", "Sec. 4.3", "E_eta = E_1..3 after"),
-        "failure_time": Param(10.0, "s", "Sec. 4.3", "failure acts for t >= failure_time"),
+        "failure_E": Param(
+            0.5 if failure else 1.0,
+            "",
+            "Sec. 4.3",
+            "E_eta = E_1..3 after",
+            real(gt=0, le=1, source="Sec. 2 (0 < E <= 1)"),
+        ),
+        "failure_time": Param(
+            10.0, "s", "Sec. 4.3", "failure acts for t >= failure_time", nonnegative()
+        ),
     }
 
 
@@ -206,8 +260,6 @@ def _context(v: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _disturbance(v: Mapping[str, Any]) -> QuadrotorFig3Disturbance:
-    if v["disturbance"] not in ("fig3", "none"):
-        raise SettingError(f"disturbance must be 'fig3' or 'none' (got {v['disturbance']!r})")
     base = QuadrotorFig3Disturbance() if v["disturbance"] == "fig3" else no_disturbance()
     if v["disturbance"] == "none":
         return base
@@ -253,7 +305,7 @@ def _cases(v: Mapping[str, Any], n: int) -> list[int]:
     c = v["case"]
     if c == "all":
         return list(range(n))
-    if not isinstance(c, (int, np.integer)) or not 1 <= int(c) <= n:
+    if not 1 <= int(c) <= n:
         raise SettingError(f"case must be 1..{n} or 'all' (got {c!r})")
     return [int(c) - 1]
 
@@ -444,8 +496,10 @@ TABLE1 = register_scenario(
         title="Effect of xi_eta1 on NFTBS without observer (Sec. 4.1, Figs. 3-5, Table 1)",
         params={
             **_common(10.0, "fig3", failure=False),
-            "xi_eta1_cases": Param(TABLE1_XI, "m/s^2", "Sec. 4.1", "xi_eta1 of cases 1-4"),
-            "case": Param(2, "", OURS, "1..4 or 'all' (batched with vmap); NFTBS only"),
+            "xi_eta1_cases": Param(
+                TABLE1_XI, "m/s^2", "Sec. 4.1", "xi_eta1 of cases 1-4", vectors(3, gt=0)
+            ),
+            "case": Param(2, "", OURS, "1..4 or 'all' (batched with vmap); NFTBS only", _CASE),
         },
         paper_controllers=("nftbs",),
         default_controller="nftbs",
@@ -459,11 +513,15 @@ FIG6 = register_scenario(
         title="Fixed-time convergence from four initial positions (Sec. 4.2, Fig. 6)",
         params={
             **_common(5.0, "none", failure=False),
-            "x0_scales": Param(FIG6_X0, "m", "Sec. 4.2 (signs restored: ours)", "eta0 = c[1,1,1]"),
+            "x0_scales": Param(
+                FIG6_X0, "m", "Sec. 4.2 (signs restored: ours)", "eta0 = c[1,1,1]", reals()
+            ),
             "target": Param((0.0, 0.0, 0.0), "m", OURS, "the fixed point, psi_d = 0"),
-            "case": Param(1, "", OURS, "1..4 or 'all' (batched with vmap)"),
-            "settling_band_rel": Param(0.02, "", OURS, "settling band, fraction of |e_p(0)|"),
-            "settling_band_abs": Param(0.01, "m", OURS, "absolute settling band"),
+            "case": Param(1, "", OURS, "1..4 or 'all' (batched with vmap)", _CASE),
+            "settling_band_rel": Param(
+                0.02, "", OURS, "settling band, fraction of |e_p(0)|", positive()
+            ),
+            "settling_band_abs": Param(0.01, "m", OURS, "absolute settling band", positive()),
         },
         paper_controllers=("nftbs",),
         default_controller="nftbs",
@@ -489,9 +547,11 @@ TABLE4 = register_scenario(
         params={
             **_common(20.0, "fig3", failure=True),
             "x0_position": Param((0.0, 0.0, 0.0), "m", OURS, "initial position, at rest"),
-            "step_times": Param(_STEP.times, "s", OURS, "set point k holds from step_times[k]"),
-            "step_positions": Param(_STEP.positions, "m", OURS, "set points (x, y, z)"),
-            "step_yaws": Param(_STEP.yaws, "rad", OURS, "yaw set points"),
+            "step_times": Param(
+                _STEP.times, "s", OURS, "set point k holds from step_times[k]", reals(ge=0)
+            ),
+            "step_positions": Param(_STEP.positions, "m", OURS, "set points (x, y, z)", vectors(3)),
+            "step_yaws": Param(_STEP.yaws, "rad", OURS, "yaw set points", reals()),
         },
         paper_controllers=_ALL5,
         default_controller="ftdob-nftbs",

@@ -20,18 +20,29 @@ from typing import Any
 
 import numpy as np
 
+from fixedtime.scenarios.schema import Spec, infer
 from fixedtime.settings import SettingError, check_keys
 from fixedtime.sim.loop import ClosedLoop, SimConfig
 
 
 @dataclass(frozen=True)
 class Param:
-    """A settable value with its unit and where it comes from."""
+    """A settable value with its unit, where it comes from, and what it accepts
+    (``spec``; by default the type and shape of ``value``, finite, unbounded)."""
 
     value: Any
     unit: str = ""
     source: str = ""
     help: str = ""
+    spec: Spec | None = None
+
+    @property
+    def rule(self) -> Spec:
+        return self.spec if self.spec is not None else infer(self.value)
+
+    def check(self, key: str, value: Any) -> Any:
+        """``value`` normalised, or a SettingError naming ``key`` and the rule."""
+        return self.rule.check(key, value, self.unit)
 
 
 @dataclass(frozen=True)
@@ -168,19 +179,17 @@ def sim_config(
     )
 
 
-def _as_value(v: Any) -> Any:
-    return tuple(_as_value(x) for x in v) if isinstance(v, list) else v
-
-
 def resolve(
     scenario: Scenario, controller: str, overrides: Mapping[str, Any] | None = None
 ) -> dict[str, Any]:
-    """Defaults with overrides applied; unknown keys are refused with the valid keys."""
+    """Defaults with overrides applied. Unknown keys are refused with the valid keys and
+    every given value is checked against its key's :class:`Spec` (type, shape, bounds)
+    before any block is built."""
     params = all_params(scenario, controller)
     overrides = dict(overrides or {})
     check_keys(overrides, list(params), f"{scenario.id} (controller {controller})")
     values = {k: p.value for k, p in params.items()}
-    values.update({k: _as_value(v) for k, v in overrides.items()})
+    values.update({k: params[k].check(k, v) for k, v in overrides.items()})
     return values
 
 

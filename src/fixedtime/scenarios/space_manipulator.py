@@ -69,7 +69,16 @@ from fixedtime.scenarios.registry import (
     register_scenario,
     sim_config,
 )
-from fixedtime.settings import SettingError
+from fixedtime.scenarios.schema import (
+    choice,
+    integer,
+    nonnegative,
+    odd,
+    positive,
+    real,
+    reals,
+    vector,
+)
 from fixedtime.sim.loop import ClosedLoop
 
 PAPER = "space-manipulator-dobftsmc"
@@ -91,11 +100,14 @@ def signal_value(ref: Any, y: Any) -> Any:
 
 # ----------------------------------------------------------------------------- controllers
 def _keys(gains: Any, source: str, prefix: str = "") -> dict[str, Param]:
-    """One Param per field of a gain dataclass (defaults from the dataclass: one source)."""
-    return {
-        f"{prefix}{f.name}": Param(getattr(gains, f.name), "", source)
-        for f in dataclasses.fields(gains)
-    }
+    """One Param per field of a gain dataclass (defaults from the dataclass: one source);
+    integer fields are the tables' odd exponents, the rest typed by their default."""
+
+    def param(value: Any) -> Param:
+        is_int = isinstance(value, int) and not isinstance(value, bool)
+        return Param(value, "", source, "", odd(source) if is_int else None)
+
+    return {f"{prefix}{f.name}": param(getattr(gains, f.name)) for f in dataclasses.fields(gains)}
 
 
 def _take(cls: type, v: Mapping[str, Any], prefix: str = "") -> Any:
@@ -108,10 +120,12 @@ DOB_KEYS: dict[str, Param] = {
     **_keys(ReachingGains(), "Table 2"),
     **_keys(_OBS, "Table 2"),
     "z_d0": Param(PredefinedTimeDOB().z_d0, "rad/s", "Table 2", "z_d(0), eq. (20)"),
-    "h1": Param(5.0, "", "Table 2", "URED h_1i, eq. (45)"),
-    "h2": Param(6.4, "", "Table 2", "URED h_2i, eq. (45)"),
-    "mu": Param(1.0, "", "Table 2", "URED mu_i, eq. (45)"),
-    "gdot_source": Param("ured", "", "Remark 4", "G' from a URED ('ured') or 'analytic'"),
+    "h1": Param(5.0, "", "Table 2", "URED h_1i", positive("eq. (45)")),
+    "h2": Param(6.4, "", "Table 2", "URED h_2i", positive("eq. (45)")),
+    "mu": Param(1.0, "", "Table 2", "URED mu_i", nonnegative("eq. (45)")),
+    "gdot_source": Param(
+        "ured", "", "Remark 4", "G' from a URED or analytic", choice("ured", "analytic")
+    ),
 }
 
 
@@ -181,10 +195,12 @@ OBS_KEYS: dict[str, Param] = {
         for k in ("delta_d", "lambda_d1", "lambda_d2")
     },
     "l_k": Param(SEC41_GAINS.l_k, "", "Table 2 (not given in Sec. 4.1)"),
-    "h1": Param(SEC41_URED.h1, "", "Sec. 4.1", "URED, eq. (45)"),
-    "h2": Param(SEC41_URED.h2, "", "Sec. 4.1", "URED, eq. (45)"),
-    "mu": Param(SEC41_URED.mu, "", "Sec. 4.1", "URED, eq. (45)"),
-    "ydot_source": Param("ured", "", "Remark 4", "y_d' by the URED ('ured') or 'exact'"),
+    "h1": Param(SEC41_URED.h1, "", "Sec. 4.1", "URED", positive("eq. (45)")),
+    "h2": Param(SEC41_URED.h2, "", "Sec. 4.1", "URED", positive("eq. (45)")),
+    "mu": Param(SEC41_URED.mu, "", "Sec. 4.1", "URED", nonnegative("eq. (45)")),
+    "ydot_source": Param(
+        "ured", "", "Remark 4", "y_d' by the URED or exact", choice("ured", "exact")
+    ),
 }
 
 
@@ -257,11 +273,13 @@ def _observer_metrics(ds: Any, v: Mapping[str, Any]) -> Any:
 
 def _observer_params(t_final: float) -> dict[str, Param]:
     return {
-        "t_final": Param(t_final, "s", OURS, "horizon (Figs. 4-5 print none)"),
-        "dt": Param(1e-4, "s", OURS, "RK4 step (the paper gives none)"),
-        "output_dt": Param(1e-3, "s", OURS, "logging interval"),
-        "rand_seed": Param(0, "", OURS, "seed of the signal's 0.01 rand(1) draw"),
-        "settling_band": Param(1e-3, "1", OURS, "|e_d| band of the settling time"),
+        "t_final": Param(t_final, "s", OURS, "horizon (Figs. 4-5 print none)", positive()),
+        "dt": Param(1e-4, "s", OURS, "RK4 step (the paper gives none)", positive()),
+        "output_dt": Param(1e-3, "s", OURS, "logging interval", positive()),
+        "rand_seed": Param(
+            0, "", OURS, "seed of the signal's 0.01 rand(1) draw", integer(ge=0, lt=2**32)
+        ),
+        "settling_band": Param(1e-3, "1", OURS, "|e_d| band of the settling time", positive()),
     }
 
 
@@ -273,7 +291,9 @@ FIG4 = register_scenario(
         family=OBSERVER_FAMILY,
         params={
             **_observer_params(2.0),
-            "x_hat0s": Param(SEC41_INITIAL_STATES, "1", f"{OURS} (Fig. 4 prints none)"),
+            "x_hat0s": Param(
+                SEC41_INITIAL_STATES, "1", f"{OURS} (Fig. 4 prints none)", "", reals()
+            ),
         },
         paper_controllers=("predefined-time-observer",),
         default_controller="predefined-time-observer",
@@ -290,7 +310,7 @@ FIG5 = register_scenario(
         params={
             **_observer_params(12.0),
             "x_hat0": Param(2.0, "1", "Sec. 4.1"),
-            "T_ds": Param(SEC41_T_D, "s", "Sec. 4.1", "one trial per predefined time"),
+            "T_ds": Param(SEC41_T_D, "s", "Sec. 4.1", "one trial per predefined time", reals(gt=0)),
         },
         paper_controllers=("predefined-time-observer",),
         default_controller="predefined-time-observer",
@@ -304,8 +324,6 @@ FIG5 = register_scenario(
 def plant_params(v: Mapping[str, Any]) -> SpaceManipulatorParams:
     """The true arm: Table 1 masses times ``mass_factors`` (Monte Carlo perturbs these)."""
     m, f = tuple(v["masses"]), tuple(v["mass_factors"])
-    if len(m) != 8 or len(f) != 8:
-        raise SettingError("masses and mass_factors need 8 entries (bodies B0..B7, Table 1)")
     return SpaceManipulatorParams(
         masses=tuple(float(a) * float(b) for a, b in zip(m, f, strict=True))
     )
@@ -333,9 +351,7 @@ def disturbance(v: Mapping[str, Any]) -> Any:
             float(v["disturbance_gain"]), dt, int(v["phi_N"]), float(v["phi_b"]),
             float(v["phi_vc"]), lim,
         )  # fmt: skip
-    if kind == "none":
-        return no_disturbance(dt, lim)
-    raise SettingError(f"disturbance must be 'sec4', 'sec4.3' or 'none' (got {kind!r})")
+    return no_disturbance(dt, lim)
 
 
 def reference(v: Mapping[str, Any]) -> Any:
@@ -347,8 +363,6 @@ def reference(v: Mapping[str, Any]) -> Any:
 
 def _x0(v: Mapping[str, Any]) -> np.ndarray:
     q0, qd0 = ref_space.initial_joints(reference(v), tuple(v["e1_0"]), tuple(v["qdot0"]))
-    if q0.shape != (7,) or qd0.shape != (7,):
-        raise SettingError("e1_0 and qdot0 need 7 entries (one per joint)")
     return np.asarray(initial_state(q0, qd0))
 
 
@@ -383,26 +397,44 @@ def _sample(v: Mapping[str, Any], rng: np.random.Generator) -> dict[str, Any]:
 def _arm_params(disturbance: str, t_final: float, output_dt: float) -> dict[str, Param]:
     p0 = SpaceManipulatorParams()
     return {
-        "t_final": Param(t_final, "s", OURS, "the tables' integrals run to 't': this horizon"),
-        "dt": Param(1e-3, "s", OURS, "RK4 step (the paper gives none)"),
-        "output_dt": Param(output_dt, "s", OURS, "logging interval (metrics integrate the log)"),
-        "masses": Param(p0.masses, "kg", "Table 1", "B0 (base) .. B7"),
-        "mass_factors": Param((1.0,) * 8, "", OURS, "true masses = masses x factors (plant)"),
-        "model_mass_scale": Param(0.9, "", "Sec. 4", "controller's masses = scale x masses"),
+        "t_final": Param(
+            t_final, "s", OURS, "the tables' integrals run to 't': this horizon", positive()
+        ),
+        "dt": Param(1e-3, "s", OURS, "RK4 step (the paper gives none)", positive()),
+        "output_dt": Param(
+            output_dt, "s", OURS, "logging interval (metrics integrate the log)", positive()
+        ),
+        "masses": Param(p0.masses, "kg", "Table 1", "B0 (base) .. B7", vector(8, gt=0)),
+        "mass_factors": Param(
+            (1.0,) * 8, "", OURS, "true masses = masses x factors (plant)", vector(8, gt=0)
+        ),
+        "model_mass_scale": Param(
+            0.9, "", "Sec. 4", "controller's masses = scale x masses", positive()
+        ),
         "ref_offset": Param(ref_space.REF_OFFSET, "rad", f"{OURS} (Ref. [43] n/a)", "a_i"),
         "ref_amplitude": Param(ref_space.REF_AMPLITUDE, "rad", OURS, "b_i of a_i + b_i sin(w_i t)"),
         "ref_frequency": Param(ref_space.REF_FREQUENCY, "rad/s", OURS, "w_i"),
         "ref_phase": Param(ref_space.REF_PHASE, "rad", OURS),
         "e1_0": Param(ref_space.INITIAL_ERROR, "rad", f"{OURS} (Ref. [43] n/a)", "q(0) - q_d(0)"),
         "qdot0": Param(ref_space.INITIAL_RATE, "rad/s", OURS, "q'(0): at rest"),
-        "torque_limit": Param(math.inf, "N m", "Sec. 4 (no limit stated)"),
-        "disturbance": Param(disturbance, "", "Sec. 4 / 4.3", "'sec4', 'sec4.3' or 'none'"),
+        "torque_limit": Param(
+            math.inf, "N m", "Sec. 4 (no limit stated)", "", positive(finite=False)
+        ),
+        "disturbance": Param(
+            disturbance,
+            "",
+            "Sec. 4 / 4.3",
+            "d(t) of Sec. 4, Sec. 4.3, or none",
+            choice("sec4", "sec4.3", "none"),
+        ),  # fmt: skip
         "disturbance_gain": Param(1.0, "", "Sec. 4.3", "factor 2 N(0,1) - 1 (sampled per trial)"),
-        "phi_N": Param(200, "", "Sec. 4.3", "N of phi_d"),
-        "phi_b": Param(6.0, "", "Sec. 4.3", "b of phi_d"),
-        "phi_vc": Param(0.7, "", "Sec. 4.3", "v_c of phi_d"),
-        "phi_limit": Param(math.pi, "rad", OURS, "keep phi_d terms with b^r dt <= limit"),
-        "settling_band": Param(1e-2, "rad", OURS, "band of the settling-time metric"),
+        "phi_N": Param(200, "", "Sec. 4.3", "N of phi_d", integer(ge=0)),
+        "phi_b": Param(6.0, "", "Sec. 4.3", "b of phi_d", real(gt=1, source="Sec. 4.3")),
+        "phi_vc": Param(0.7, "", "Sec. 4.3", "v_c of phi_d", positive("Sec. 4.3")),
+        "phi_limit": Param(
+            math.pi, "rad", OURS, "keep phi_d terms with b^r dt <= limit", positive()
+        ),
+        "settling_band": Param(1e-2, "rad", OURS, "band of the settling-time metric", positive()),
     }
 
 
