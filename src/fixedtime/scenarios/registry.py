@@ -90,6 +90,11 @@ class Scenario:
     # (dataset, values) -> dataset with signals derived from the log after the run (truth
     # that would be costly inside the loop, e.g. the space manipulator's f_true of eq. 10)
     derive: Callable[[Any, Mapping[str, Any]], Any] | None = None
+    # the claims distribution around the paper's setting: (values, rng) -> overrides (initial
+    # states; disturbance phases and model errors where sampled). A report states for each
+    # comparative claim the fraction of these trials for which it holds; same time-grid rule
+    # as ``sample``. Documented per scenario in docs/assumptions.md ("Claims distribution").
+    spread: Callable[[Mapping[str, Any], np.random.Generator], dict[str, Any]] | None = None
     description: str = ""
 
 
