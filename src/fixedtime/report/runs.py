@@ -64,11 +64,6 @@ class Runs:
         self.simulated: list[str] = []
         self.doing = "preparing"  # the current stage and run, for an interruption message
 
-    @property
-    def replay(self) -> bool:
-        """True when no run is simulated (timings in a report are then the re-render's)."""
-        return self.mode == "replay"
-
     def stage(self, name: str, detail: str = "") -> None:
         self.doing = f"{name} {detail}".strip()
         self.progress.stage(name, detail)

@@ -526,8 +526,8 @@ def reproduce(out_dir: Path, runs: Runs | None = None) -> Summary:
 
     # numbers and claims
     c_obs, obs_table = observer_claims(r4.dataset, r5.dataset, r4.values, r5.values)
-    runs = {c: r.dataset for c, r in arm.items()}
-    c_trk, trk_table = tracking_claims(runs, v_arm, f_true)
+    arm_ds = {c: r.dataset for c, r in arm.items()}
+    c_trk, trk_table = tracking_claims(arm_ds, v_arm, f_true)
     t46 = tables_frame({c: r.metrics for c, r in arm.items()})
     c_rank = ranking_claims(t46)
     c_mc, mc_table = montecarlo_claims(ds_mc, e2_mc)
@@ -556,12 +556,12 @@ def reproduce(out_dir: Path, runs: Runs | None = None) -> Summary:
             (np.asarray(tds), observer_settling(r5.dataset, OBS_BANDS[0])),
             OBS_BANDS[0], out / "fig4-5_settling_vs_Td.png",
         ),
-        figure_results(runs["dobftsmc"], v_arm, "dobftsmc", 6, out / "fig6.png"),
-        figure_lumped(runs["dobftsmc"], f_true, "Fig. 7: lumped uncertainty under DOBFTSMC",
+        figure_results(arm_ds["dobftsmc"], v_arm, "dobftsmc", 6, out / "fig6.png"),
+        figure_lumped(arm_ds["dobftsmc"], f_true, "Fig. 7: lumped uncertainty under DOBFTSMC",
                       out / "fig7.png"),
-        figure_results(runs["ftsmc"], v_arm, "ftsmc", 8, out / "fig8.png"),
-        figure_results(runs["anftsmc"], v_arm, "anftsmc", 9, out / "fig9.png"),
-        figure_norms(runs, v_arm, out / "fig10.png"),
+        figure_results(arm_ds["ftsmc"], v_arm, "ftsmc", 8, out / "fig8.png"),
+        figure_results(arm_ds["anftsmc"], v_arm, "anftsmc", 9, out / "fig9.png"),
+        figure_norms(arm_ds, v_arm, out / "fig10.png"),
         figure_trials(t_mc, ds_mc.e.values, "e1_", "Fig. 11: position tracking errors [rad]",
                       out / "fig11.png"),
         figure_trials(t_mc, e2_mc, "e2_", "Fig. 12: velocity tracking errors [rad/s]",
@@ -572,7 +572,7 @@ def reproduce(out_dir: Path, runs: Runs | None = None) -> Summary:
                       out / "fig14.png"),
     ]  # fmt: skip
     runs.stage("reporting", "report.md, report.html")
-    _document(out, claims, t46, obs_table, trk_table, mc_table, walls, v_arm, v_mc, runs.replay)
+    _document(out, claims, t46, obs_table, trk_table, mc_table, walls, v_arm, v_mc, runs.loaded)
     assert all(p.exists() for p in figs)
     return Summary(PAPER, claims, out)
 
@@ -587,7 +587,7 @@ def _document(
     walls: dict[str, float],
     v_arm: dict,
     v_mc: dict,
-    replay: bool = False,
+    loaded: list[str] | None = None,
 ) -> None:
     doc = Document(
         "Reproduction: DOB-based fixed-time tracking control of a space manipulator",
@@ -655,11 +655,11 @@ def _document(
     ):
         doc.image(name, cap)  # fmt: skip
     doc.table(mc_table)
-    if replay:  # runtimes.json keeps the simulated run's numbers
-        doc.heading("Runtimes of this re-render (runs loaded from runs/, not simulated)")
+    if loaded:  # runtimes.json keeps the simulated run's numbers
+        doc.heading(f"Runtimes of this render (wall; loaded from runs/: {', '.join(loaded)})")
     else:
         doc.heading("Runtimes (wall, incl. compilation)")
     doc.bullets([f"{k}: {v:.1f} s" for k, v in walls.items()])
     doc.write(out)
-    if not replay:
+    if not loaded:
         (out / "runtimes.json").write_text(json.dumps(walls, indent=2) + "\n")
