@@ -136,3 +136,34 @@ def test_compare_dry_run_plans_each_controller(tmp_path):
 
 def _short() -> list[str]:
     return [x for k, v in SHORT.items() for x in ("--set", f"{k}={v}")]
+
+
+def test_montecarlo_plan_matches_the_store_and_counts_pending(tmp_path):
+    from fixedtime.analysis import montecarlo as mc
+
+    dry = tmp_path / "dry"
+    args = ["montecarlo", FIG2, "--trials", "4", "--chunk", "2", "--batch", "2", *_short()]
+    res = runner.invoke(app, [*args, "--scheduler", "synchronous", "--out", str(dry), "--dry-run"])
+    assert res.exit_code == 0, res.output
+    assert "Zarr store" in res.output and "2 chunk(s) of 2 trials" in res.output
+    assert not dry.exists()
+    out = tmp_path / "mc"
+    kw = dict(chunk=2, batch=2, overrides=SHORT)
+    mc.run_montecarlo(FIG2, 4, out_dir=out, scheduler="synchronous", progress=False, **kw)
+    plan = mc.plan(mc.monte_carlo_args(FIG2, 4, **kw), out, timed=False)
+    assert plan.trials == 4 and plan.output_samples == 31
+    assert "0 chunk(s)" in plan.notes[0]  # every chunk is done: nothing pending
+    store = mc.open_trials(out)
+    signals = sum(store[v].nbytes for v in store.data_vars if "time" in store[v].dims)
+    assert 8 * plan.output_samples * plan.channel_values * 4 == signals  # exactly
+    # the whole uncompressed store within 2 % (strings are objects there, JSON samples)
+    assert plan.file_bytes == pytest.approx(store.nbytes, rel=2e-2)
+
+
+def test_montecarlo_too_big_is_refused_before_the_store(tmp_path):
+    from fixedtime.analysis import montecarlo as mc
+
+    out = tmp_path / "huge"
+    with pytest.raises(P.MemoryLimitError, match="--chunk"):
+        mc.run_montecarlo(FIG2, 4, out_dir=out, overrides={"t_final": 1e9}, progress=False)
+    assert not out.exists()

@@ -33,12 +33,36 @@ SetOpt = Annotated[
     typer.Option("--set", help="KEY=VALUE (value parsed as JSON); repeat for several keys."),
 ]
 OutOpt = Annotated[Path | None, typer.Option(help="Output directory DIR.")]
-ProgressOpt = Annotated[bool, typer.Option(help="Show a progress bar.")]
+ProgressOpt = Annotated[bool, typer.Option(help="Show progress (chunks, stage, ETA) on stderr.")]
+DryRunOpt = Annotated[
+    bool,
+    typer.Option("--dry-run", help="Validate, build trial 0 and print the plan; no run."),
+]
+PlanJsonOpt = Annotated[bool, typer.Option("--json", help="With --dry-run: the plan as JSON.")]
+INTERRUPTED = 130  # the shell's code for a process ended by SIGINT
 
 
 def _fail(message: str) -> None:
     typer.echo(f"error: {message}", err=True)
     raise typer.Exit(code=2)
+
+
+def _interrupted(exc: KeyboardInterrupt, command: str, out: Path) -> None:
+    done = getattr(exc, "done", None)
+    state = f"{done} of {exc.total} chunks are done" if done is not None else "nothing lost"
+    typer.echo(
+        f"\ninterrupted: {command}; {state}, {out}/manifest.json and the store stay readable."
+        " Rerun the same command to resume (finished chunks are not recomputed).",
+        err=True,
+    )
+    raise typer.Exit(code=INTERRUPTED)
+
+
+def _dry_run(mc, args, out: Path, workers: int, scheduler: str | None, as_json: bool) -> None:
+    from fixedtime.plan import dumps
+
+    plan = mc.plan(args, out, workers, scheduler)
+    typer.echo(dumps(plan) if as_json else plan.text())
 
 
 def _default_out(scenario_id: str, controller: str) -> Path:
@@ -66,6 +90,8 @@ def montecarlo(
         typer.Option("--plugin", help="Python file registering controllers or scenarios."),
     ] = None,
     progress: ProgressOpt = True,
+    dry_run: DryRunOpt = False,
+    as_json: PlanJsonOpt = False,
 ) -> None:
     """Monte Carlo trials of a scenario (sampled by its perturbation model), on Dask."""
     from fixedtime.analysis import montecarlo as mc
@@ -88,22 +114,19 @@ def montecarlo(
             _fail("give --workers or --scheduler, not both")
         if scenario.sample is None:
             typer.echo(f"note: {scenario_id} has no sampler: all {trials} trials are identical")
+        kwargs = dict(controller=name, seed=seed, chunk=chunk, batch=batch, workers=workers or 2)
+        kwargs |= dict(overrides=overrides, plugins=[str(p) for p in plugin or []])
+        if dry_run:
+            args = mc.monte_carlo_args(scenario_id, trials, **kwargs)
+            _dry_run(mc, args, out, workers or 2, scheduler, as_json)
+            return
         result = mc.run_montecarlo(
-            scenario_id,
-            trials,
-            controller=name,
-            seed=seed,
-            chunk=chunk,
-            batch=batch,
-            workers=workers or 2,
-            scheduler=scheduler,
-            overrides=overrides,
-            out_dir=out,
-            plugins=[str(p) for p in plugin or []],
-            progress=progress,
+            scenario_id, trials, scheduler=scheduler, out_dir=out, progress=progress, **kwargs
         )
     except (SettingError, ParameterError) as exc:
         _fail(str(exc))
+    except KeyboardInterrupt as exc:
+        _interrupted(exc, f"montecarlo {scenario_id}", out)
     _report(result)
 
 
@@ -166,6 +189,8 @@ def sweep(
     set_: SetOpt = None,
     out: OutOpt = None,
     progress: ProgressOpt = True,
+    dry_run: DryRunOpt = False,
+    as_json: PlanJsonOpt = False,
 ) -> None:
     """A parameter sweep: one trial per grid point, batched, on Dask, resumable."""
     from fixedtime.analysis import montecarlo as mc
@@ -182,20 +207,19 @@ def sweep(
         out = out or Path("results") / scenario_id / name / "sweep"
         if scheduler is not None and workers is not None:
             _fail("give --workers or --scheduler, not both")
+        kwargs = dict(controller=name, chunk=chunk, batch=batch, workers=workers or 2)
+        kwargs |= dict(overrides=parse_assignments(set_))
+        if dry_run:
+            args = mc.monte_carlo_args(scenario_id, mc.grid_size(points), grid=points, **kwargs)
+            _dry_run(mc, args, out, workers or 2, scheduler, as_json)
+            return
         result = mc.run_sweep(
-            scenario_id,
-            points,
-            controller=name,
-            chunk=chunk,
-            batch=batch,
-            workers=workers or 2,
-            scheduler=scheduler,
-            overrides=parse_assignments(set_),
-            out_dir=out,
-            progress=progress,
+            scenario_id, points, scheduler=scheduler, out_dir=out, progress=progress, **kwargs
         )
     except (SettingError, ParameterError) as exc:
         _fail(str(exc))
+    except KeyboardInterrupt as exc:
+        _interrupted(exc, f"sweep {scenario_id}", out)
     _report(result)
 
 

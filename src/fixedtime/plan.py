@@ -477,12 +477,16 @@ def available_memory() -> int | None:
         return None
 
 
+class MemoryLimitError(SettingError):
+    """A run refused because its estimated memory exceeds what the machine has."""
+
+
 def check_memory(plan: Plan, available: int | None = None) -> None:
-    """Refuse (SettingError) a plan whose memory exceeds what the machine has."""
+    """Refuse (:class:`MemoryLimitError`) a plan whose memory exceeds what the machine has."""
     avail = available_memory() if available is None else available
     if avail is None or plan.memory_bytes <= avail:
         return
-    raise SettingError(
+    raise MemoryLimitError(
         f"{plan.command} {plan.scenario} would need about {human_bytes(plan.memory_bytes)} of "
         f"memory ({plan.output_samples:,} output samples x {plan.channel_values} values x "
         f"{plan.trials if plan.command in ('run', 'compare') else 'a chunk of'} trial(s), "
@@ -497,6 +501,7 @@ def dumps(plan: Plan) -> str:
 
 __all__ = [
     "Channel",
+    "MemoryLimitError",
     "Plan",
     "Probe",
     "available_memory",

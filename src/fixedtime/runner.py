@@ -14,10 +14,13 @@ re-raised for the caller to exit with 130.
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import datetime as _dt
 import json
 import os
 import platform
+import sys
 import threading
 import time
 from collections.abc import Callable, Mapping
@@ -40,22 +43,45 @@ from fixedtime.sim.results import git_commit, save_netcdf, to_dataset, to_jsonab
 T = TypeVar("T")
 
 
+_ABANDONED: list[threading.Event] = []  # "finished" flags of threads left running
+
+
+def _exit_if_abandoned() -> None:
+    """At exit after Ctrl-C: a thread left inside XLA cannot be finalised (the C++ runtime
+    aborts), so leave at once with 130 once the streams are flushed."""
+    if any(not finished.is_set() for finished in _ABANDONED):
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(130)
+
+
+atexit.register(_exit_if_abandoned)
+
+
 def interruptible(fn: Callable[..., T], *args: Any, **kwargs: Any) -> T:
     """``fn(*args, **kwargs)`` in a daemon thread, so that Ctrl-C reaches the main thread
     while XLA computes (a blocking wait on a compiled program does not return to Python
-    until it ends). On KeyboardInterrupt the thread is abandoned: exit the process soon."""
+    until it ends). On KeyboardInterrupt the thread is abandoned and the process, when it
+    exits, exits with 130 without finalising it."""
     box: dict[str, Any] = {}
+    finished = threading.Event()  # not Thread.is_alive: an interrupted join() clears it
 
     def target() -> None:
         try:
             box["value"] = fn(*args, **kwargs)
         except BaseException as exc:  # noqa: BLE001 - re-raised in the caller's thread
             box["error"] = exc
+        finally:
+            finished.set()
 
-    worker = threading.Thread(target=target, name="fixedtime-simulate", daemon=True)
-    worker.start()
-    while worker.is_alive():
-        worker.join(0.1)
+    threading.Thread(target=target, name="fixedtime-simulate", daemon=True).start()
+    try:
+        while not finished.wait(0.1):
+            pass
+    except KeyboardInterrupt:
+        _ABANDONED.append(finished)
+        raise
     if "error" in box:
         raise box["error"]
     return box["value"]

@@ -39,7 +39,9 @@ import xarray as xr
 
 from fixedtime.core.pytree import stack
 from fixedtime.core.seeding import trial_generators
-from fixedtime.runner import RunResult, exit_summary, scenario_metrics, versions
+from fixedtime.plan import MemoryLimitError, Plan, check_memory, plan_montecarlo
+from fixedtime.progress import Progress
+from fixedtime.runner import RunResult, exit_summary, interruptible, scenario_metrics, versions
 from fixedtime.scenarios.registry import (
     Experiment,
     Scenario,
@@ -585,6 +587,22 @@ Executor = Callable[[Sequence[ChunkTask]], Iterator[Outcome]]
 
 
 @contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored meanwhile (in the main thread; elsewhere nothing changes)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextlib.contextmanager
 def _executor(workers: int, scheduler: str | None) -> Iterator[Executor]:
     """Yields ``run(tasks)`` iterating (task, result, exception) as tasks finish:
     in-process for ``scheduler="synchronous"``, else on a Dask cluster."""
@@ -592,8 +610,8 @@ def _executor(workers: int, scheduler: str | None) -> Iterator[Executor]:
 
         def run_local(tasks: Sequence[ChunkTask]):
             for t in tasks:
-                try:
-                    yield t, run_chunk(t), None
+                try:  # in a thread the main thread waits on, so that Ctrl-C is honoured
+                    yield t, interruptible(run_chunk, t), None
                 except Exception as exc:  # noqa: BLE001 - recorded as an errored chunk
                     yield t, None, exc
 
@@ -606,13 +624,16 @@ def _executor(workers: int, scheduler: str | None) -> Iterator[Executor]:
 
     cluster = None
     if scheduler is None:
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",
-            silence_logs=logging.CRITICAL,
-        )
+        # the worker processes ignore SIGINT (they inherit the disposition): Ctrl-C on a
+        # terminal reaches the whole process group, and the driver shuts them down itself
+        with _sigint_ignored():
+            cluster = LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",
+                silence_logs=logging.CRITICAL,
+            )
     client = Client(cluster if cluster is not None else scheduler)
     if cluster is not None:
         pin_local_workers(client)
@@ -711,6 +732,89 @@ def _trial0(args: MonteCarloArgs) -> tuple[Any, Any, Experiment | None, Any]:
         return None, None, None, None
 
 
+class MonteCarloInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a Monte Carlo run: the manifest and the chunks done are on disk."""
+
+    def __init__(self, out_dir: Path, done: int, total: int) -> None:
+        super().__init__(f"{done} of {total} chunks done in {out_dir}")
+        self.out_dir, self.done, self.total = out_dir, done, total
+
+
+def monte_carlo_args(
+    scenario_id: str,
+    n_trials: int,
+    *,
+    controller: str | None = None,
+    seed: int = 0,
+    chunk: int = DEFAULT_CHUNK,
+    batch: int = BATCH,
+    workers: int = 2,
+    overrides: Mapping[str, Any] | None = None,
+    plugins: Sequence[str | Path] = (),
+    grid: Mapping[str, Sequence[Any]] | None = None,
+) -> MonteCarloArgs:
+    """Validated arguments (plugins loaded, grid checked against the scenario's keys)."""
+    if n_trials < 1 or chunk < 1 or batch < 1 or workers < 1:
+        raise SettingError("trials, chunk, batch and workers must all be >= 1")
+    for p in plugins:
+        _load_plugins([str(Path(p).resolve())])
+    scenario = get_scenario(scenario_id)
+    grid = {k: tuple(v) for k, v in (grid or {}).items()}
+    if grid:
+        if any(len(v) == 0 for v in grid.values()):
+            raise SettingError("every swept key needs at least one value")
+        if int(n_trials) != grid_size(grid):
+            raise SettingError(f"a sweep has {grid_size(grid)} trials (the grid's size)")
+        resolve(scenario, controller or scenario.default_controller, dict(grid_point(grid, 0)))
+    return MonteCarloArgs(
+        scenario_id,
+        controller or scenario.default_controller,
+        int(n_trials),
+        int(seed),
+        int(chunk),
+        int(batch),
+        dict(overrides or {}),
+        grid,
+    )
+
+
+def plan(
+    args: MonteCarloArgs,
+    out_dir: str | Path | None = None,
+    workers: int = 2,
+    scheduler: str | None = None,
+    timed: bool = True,
+) -> Plan:
+    """The plan of the run from trial 0 (its draw, or the grid's first point), counting
+    only the chunks ``out_dir``'s manifest does not already hold."""
+    t0 = time.perf_counter()
+    scenario, values, exp0, _ = prepare_trial(
+        args.scenario, args.controller, args.overrides, args.seed, 0, args.grid
+    )
+    prepare_s = time.perf_counter() - t0
+    pending = None
+    manifest = load_manifest(Path(out_dir)) if out_dir is not None else None
+    if manifest is not None and manifest.get("arguments") == args.identity():
+        done = {int(i) for i in manifest.get("chunks_done", [])}
+        pending = sum(
+            b - a for i in range(args.n_chunks) if i not in done for a, b in [args.bounds(i)]
+        )
+    return plan_montecarlo(
+        scenario,
+        args.controller,
+        values,
+        exp0,
+        n_trials=args.n_trials,
+        chunk=args.chunk,
+        batch=args.batch,
+        workers=1 if scheduler == "synchronous" else workers,
+        pending_trials=pending,
+        prepare_s=prepare_s,
+        timed=timed,
+        command="sweep" if args.grid else "montecarlo",
+    )
+
+
 def run_montecarlo(
     scenario_id: str,
     n_trials: int,
@@ -727,6 +831,7 @@ def run_montecarlo(
     progress: bool = True,
     max_chunks: int | None = None,
     grid: Mapping[str, Sequence[Any]] | None = None,
+    check: bool = True,
 ) -> MonteCarloResult:
     """Run (or resume) ``n_trials`` trials of a scenario into ``out_dir``.
 
@@ -736,29 +841,29 @@ def run_montecarlo(
     ``scheduler``: None starts a ``LocalCluster`` of ``workers`` processes (one thread
     each); an address uses that cluster; ``"synchronous"`` runs in this process without
     Dask. ``max_chunks`` stops after that many chunks (an interrupted run, for tests).
+    ``check`` refuses a run whose chunks would not fit in memory (see :func:`plan`).
+    Ctrl-C raises :class:`MonteCarloInterrupted` once the cluster is shut down and the
+    manifest (consistent: only chunks on disk are marked done) records the session.
     """
-    if n_trials < 1 or chunk < 1 or batch < 1 or workers < 1:
-        raise SettingError("trials, chunk, batch and workers must all be >= 1")
-    for p in plugins:
-        _load_plugins([str(Path(p).resolve())])
-    scenario = get_scenario(scenario_id)
-    grid = {k: tuple(v) for k, v in (grid or {}).items()}
-    if grid:
-        if any(len(v) == 0 for v in grid.values()):
-            raise SettingError("every swept key needs at least one value")
-        if int(n_trials) != grid_size(grid):
-            raise SettingError(f"a sweep has {grid_size(grid)} trials (the grid's size)")
-        resolve(scenario, controller or scenario.default_controller, dict(grid_point(grid, 0)))
-    args = MonteCarloArgs(
+    args = monte_carlo_args(
         scenario_id,
-        controller or scenario.default_controller,
-        int(n_trials),
-        int(seed),
-        int(chunk),
-        int(batch),
-        dict(overrides or {}),
-        grid,
+        n_trials,
+        controller=controller,
+        seed=seed,
+        chunk=chunk,
+        batch=batch,
+        workers=workers,
+        overrides=overrides,
+        plugins=plugins,
+        grid=grid,
     )
+    if check:
+        try:
+            check_memory(plan(args, None, workers, scheduler, timed=False))
+        except MemoryLimitError:
+            raise
+        except ValueError:  # a trial 0 that cannot be built is left to its chunk (errored)
+            pass
     out = Path(out_dir)
     manifest, config = _start(out, args)
     manifest["sessions"].append(
@@ -773,9 +878,17 @@ def run_montecarlo(
     abs_plugins = tuple(str(Path(p).resolve()) for p in plugins)
     tasks = [ChunkTask(args, i, *args.bounds(i), config, abs_plugins) for i in todo]
     (out / "metrics.d").mkdir(exist_ok=True)
-    if todo:
-        _run_tasks(out, args, manifest, tasks, workers, scheduler, progress)
-    metrics, summary = _finish(out, manifest, args)
+    try:
+        if todo:
+            _run_tasks(out, args, manifest, tasks, workers, scheduler, progress)
+        metrics, summary = _finish(out, manifest, args)
+    except KeyboardInterrupt as exc:
+        manifest["sessions"][-1] |= {"ended": _now(), "exit": "interrupted"}
+        save_manifest(out, manifest)
+        done = len(manifest["chunks_done"])
+        raise MonteCarloInterrupted(out, done, args.n_chunks) from exc
+    manifest["sessions"][-1] |= {"ended": _now(), "exit": manifest["status"]}
+    save_manifest(out, manifest)
     return MonteCarloResult(out, manifest, metrics, summary)
 
 
@@ -788,30 +901,31 @@ def _run_tasks(
     scheduler: str | None,
     progress: bool,
 ) -> None:
-    from tqdm.auto import tqdm
-
+    """Run the tasks, writing each chunk and the manifest as it arrives; progress per chunk
+    (stage compiling until the first chunk is in, then simulating; writing per chunk)."""
     done0 = len(manifest["chunks_done"])
-    bar = tqdm(
-        total=args.n_chunks, initial=done0, desc="chunks", unit="chunk", disable=not progress
-    )
-    with _executor(workers, scheduler) as run:
-        for task, result, exc in run(tasks):
-            rec: dict[str, Any] = {"start": task.start, "stop": task.stop}
-            if exc is not None:
-                rec |= {"state": ERRORED, "error": _error_text(exc)}
-            else:
-                write_chunk(out / STORE, result.dataset, args, task.index)
-                csv = out / "metrics.d" / f"chunk-{task.index:06d}.csv"
-                write_atomic(csv, result.metrics.to_csv(index=False))
-                rec |= {
-                    "state": "done",
-                    "diverged": _diverged(result.dataset),
-                    "wall_time_s": round(result.wall_time_s, 3),
-                }
-            manifest["chunks"][str(task.index)] = rec
-            save_manifest(out, update_counts(manifest, args.n_trials))
-            bar.update(1)
-    bar.close()
+    desc = f"{'sweep' if args.grid else 'montecarlo'} {args.scenario}"
+    with Progress(desc, args.n_chunks, "chunk", progress, initial=done0) as bar:
+        bar.stage("compiling", f"first chunk ({len(tasks)} to run)")
+        with _executor(workers, scheduler) as run:
+            for task, result, exc in run(tasks):
+                rec: dict[str, Any] = {"start": task.start, "stop": task.stop}
+                if exc is not None:
+                    rec |= {"state": ERRORED, "error": _error_text(exc)}
+                else:
+                    bar.stage("writing", f"chunk {task.index}")
+                    write_chunk(out / STORE, result.dataset, args, task.index)
+                    csv = out / "metrics.d" / f"chunk-{task.index:06d}.csv"
+                    write_atomic(csv, result.metrics.to_csv(index=False))
+                    rec |= {
+                        "state": "done",
+                        "diverged": _diverged(result.dataset),
+                        "wall_time_s": round(result.wall_time_s, 3),
+                    }
+                manifest["chunks"][str(task.index)] = rec
+                save_manifest(out, update_counts(manifest, args.n_trials))
+                bar.advance(1, stage="simulating")
+        bar.stage("writing", "metrics.csv, summary.csv")
 
 
 # ----------------------------------------------------------------------------- replay
