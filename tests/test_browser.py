@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
-from fixedtime.report.document import INDEX_NAV, Document, png_size  # noqa: E402
+from fixedtime.report.document import INDEX_NAV, Document, png_size, thumb_size  # noqa: E402
 from fixedtime.report.index import write_index, write_summary  # noqa: E402
 from fixedtime.report.reproduce import Claim, Summary, claims_frame  # noqa: E402
 
@@ -180,8 +180,9 @@ def test_index_and_report_load_fit_and_link(tree):
 
 def test_thumbnails_have_their_figure_aspect(tree):
     text = (tree / "index.html").read_text()
-    w, h = png_size(tree / "arm-admittance" / "fig2.png")
-    assert f'width="240" height="{round(240 * h / w)}"' in text
+    w, h = png_size(tree / "arm-admittance" / "fig2.png")  # 240 x 180 px: 4 x 3 in at 60 dpi
+    assert (w, h) == (240, 180) and f'width="{w}" height="{h}"' in text
+    assert thumb_size((840, 1200)) == (126, 180) and thumb_size((1200, 300)) == (240, 60)
 
 
 def test_screenshot(tree):
@@ -208,7 +209,7 @@ def test_a_broken_page_is_detected(tmp_path):
 @pytest.mark.slow
 def test_reproduced_reports_in_the_browser(tmp_path):
     """A real reproduction (arm-admittance, the fastest), its re-render from the saved runs,
-    every page in the browser; screenshots for the docs land in results/."""
+    every page in the browser; screenshots for the docs land in results/screenshots/."""
     from fixedtime.report.reproduce import reproduce_paper
 
     reproduce_paper("arm-admittance", tmp_path / "arm-admittance")
@@ -219,7 +220,7 @@ def test_reproduced_reports_in_the_browser(tmp_path):
     assert (tmp_path / "arm-admittance" / "report.md").read_text() == first
     for page in (tmp_path / "index.html", tmp_path / "arm-admittance" / "report.html"):
         check_page(page)
-    shots = Path(__file__).resolve().parents[1] / "results"
+    shots = Path(__file__).resolve().parents[1] / "results" / "screenshots"
     assert png_size(screenshot(tmp_path / "index.html", shots / "index.png")) == WINDOW
-    report = screenshot(tmp_path / "arm-admittance" / "report.html", shots / "report.png")
+    report = screenshot(tmp_path / "arm-admittance" / "report.html", shots / "arm-report.png")
     assert png_size(report) == WINDOW

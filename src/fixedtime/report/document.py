@@ -11,8 +11,15 @@ import pandas as pd
 # a link is (text, href in the HTML page, href in the Markdown page)
 Link = tuple[str, str, str]
 INDEX_NAV: list[Link] = [("All papers: results index", "../index.html", "../index.md")]
-THUMB_WIDTH = 240  # px, figure thumbnails
+THUMB_BOX = (240, 180)  # px, a figure thumbnail fits in this box
 LONG_WORD = 24  # characters: a longer word in a table cell may be broken anywhere
+
+
+def thumb_size(size: tuple[int, int] | None) -> tuple[int, int]:
+    """The thumbnail size of an image of ``size`` (aspect kept, inside :data:`THUMB_BOX`)."""
+    w, h = size or (4, 3)
+    scale = min(THUMB_BOX[0] / w, THUMB_BOX[1] / h)
+    return round(w * scale), round(h * scale)
 
 
 def png_size(path: str | Path) -> tuple[int, int] | None:
@@ -137,8 +144,8 @@ class Document:
                 body.append(
                     '<div class="thumbs">'
                     + "".join(
-                        f'<a href="{e(p)}" title="{e(c)}"><img src="{e(p)}" alt="{e(c)}" '
-                        f'width="{w}" height="{h}"></a>'
+                        f'<figure><a href="{e(p)}"><img src="{e(p)}" alt="{e(c)}" width="{w}" '
+                        f'height="{h}"></a><figcaption>{e(c)}</figcaption></figure>'
                         for p, c, (w, h) in value
                     )
                     + "</div>"
@@ -150,7 +157,8 @@ class Document:
             "table-layout:auto}td,th{border:1px solid #ccc;padding:.25em .5em;text-align:left;"
             "vertical-align:top}td.long{overflow-wrap:anywhere}"
             "th{background:#f3f3f3}img{max-width:100%;height:auto}"
-            "div.thumbs{display:flex;flex-wrap:wrap;gap:.5em}"
+            "div.thumbs{display:flex;flex-wrap:wrap;gap:.75em;align-items:flex-end}"
+            "div.thumbs figure{margin:0;text-align:center;font-size:.85em}"
             "div.thumbs img{border:1px solid #ccc}"
         )
         return (

@@ -14,7 +14,7 @@ from typing import Any
 
 import pandas as pd
 
-from fixedtime.report.document import THUMB_WIDTH, Document, png_size
+from fixedtime.report.document import Document, png_size, thumb_size
 from fixedtime.report.reproduce import Summary
 
 SUMMARY = "summary.json"
@@ -128,8 +128,8 @@ def index_document(root: Path, summaries: list[dict[str, Any]]) -> Document:
     doc.text(
         "One section per reproduced paper: how many of its claims our runs show, the "
         "claims they do not, its figures, the quick settling-time bound checks of its "
-        "theorems, and the run times. Rebuild with `fixedtime report DIR`; rerun with "
-        "`fixedtime reproduce all`."
+        "theorems, and the run times. Rebuild it from the saved runs with: fixedtime report "
+        "DIR; rerun everything with: fixedtime reproduce all."
     )
     overview = []
     for rec in summaries:
@@ -159,8 +159,8 @@ def index_document(root: Path, summaries: list[dict[str, Any]]) -> Document:
             doc.bullets(failed)
         thumbs = []
         for name in rec["figures"]:
-            w, h = png_size(root / key / name) or (4, 3)
-            thumbs.append((f"{key}/{name}", name, (THUMB_WIDTH, round(THUMB_WIDTH * h / w))))
+            size = thumb_size(png_size(root / key / name))
+            thumbs.append((f"{key}/{name}", name.removesuffix(".png"), size))
         if thumbs:
             doc.heading("Figures", 3)
             doc.thumbnails(thumbs)
@@ -179,7 +179,7 @@ def index_document(root: Path, summaries: list[dict[str, Any]]) -> Document:
             )
             doc.text(
                 f"Measured by simulation from {rec['bounds'][0]['points']} initial states in "
-                "1e-6..1e6 (`fixedtime bound NAME` runs 25)."
+                "1e-6..1e6 (fixedtime bound NAME runs 25)."
             )
         doc.heading("Run times", 3)
         times = [
