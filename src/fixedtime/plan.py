@@ -338,7 +338,7 @@ def plan_run(
         note = (
             f"compile {pr.compile_s:.2g} s + {pr.per_step_s * 1e6:.3g} us/step x {outer:,} steps"
             f"{f' ({trials} trials batched)' if trials > 1 else ''}; simulation only, "
-            "not writing or figures"
+            "not writing or figures; compile measured on the probe's program"
         )
     return Plan(
         command="run",
@@ -425,10 +425,11 @@ def plan_montecarlo(
         note = (
             f"compile {pr.compile_s:.2g} s + {batches} batches of {batch} lanes x "
             f"{per_batch:.3g} s + {todo} trial preparations x {prepare_s * 1e3:.3g} ms, "
-            f"over {par} parallel worker(s); not cluster start-up or writing"
+            f"over {par} parallel worker(s); not cluster start-up or writing; compile "
+            "measured on the probe's program (the full one may take longer)"
         )
     notes = [
-        f"{n_chunks} chunk(s) of {chunk} trials to run"
+        f"{n_chunks} chunk(s) of {min(chunk, n_trials)} trials to run"
         + (
             f" ({todo} trials pending)"
             if pending_trials is not None and pending_trials != n_trials
