@@ -125,8 +125,7 @@ class Runs:
         status = record.get("exit", {}).get("status")
         if status not in ("completed", "diverged") or not (out_dir / "timeseries.nc").exists():
             raise ReplayError(
-                f"{out_dir} is unfinished (run.json status {status!r}, interrupted?): "
-                f"{self._hint(out_dir)}"
+                f"{out_dir} is unfinished (run.json status {status!r}): {self._hint(out_dir)}"
             )
         saved = {"scenario": record.get("scenario"), "controller": record.get("controller")}
         diff = _differences(saved, {"scenario": scenario.id, "controller": controller})
