@@ -45,7 +45,7 @@ def _interrupted(exc: KeyboardInterrupt, out: Path, keys: list[str]) -> None:
     )
     typer.echo(
         f"\ninterrupted: {what}. Runs already written under {out}/<paper>/runs stay readable "
-        '(an unfinished run keeps status "running" in its run.json). Continue with '
+        "(an unfinished run says so in its run.json's status). Continue with "
         f"`fixedtime reproduce {' '.join(keys) if len(keys) == 1 else 'all'} --out {out} "
         f"--resume` (simulates only the runs not yet saved), or re-render the papers whose "
         f"runs are complete with `fixedtime report {out}`.",
