@@ -75,6 +75,7 @@ class MonteCarloArgs:
     batch: int
     overrides: Mapping[str, Any] = field(default_factory=dict)
     grid: Mapping[str, tuple] = field(default_factory=dict)  # a sweep: key -> values
+    model: str = "sample"  # the draws: Scenario.sample (Monte Carlo) or .spread (claims)
 
     def identity(self) -> dict[str, Any]:
         ident = {
@@ -88,6 +89,8 @@ class MonteCarloArgs:
         }
         if self.grid:
             ident["grid"] = {k: list(v) for k, v in self.grid.items()}
+        if self.model != "sample":
+            ident["model"] = self.model
         return to_jsonable(ident)
 
     @property
@@ -157,15 +160,28 @@ def trial_sample(
     seed: int,
     trial: int,
     grid: Mapping[str, Sequence[Any]] | None = None,
+    model: str = "sample",
 ) -> dict:
     """Trial ``trial``'s overrides: the grid point of a sweep (deterministic: the
-    scenario's sampler is not drawn), else the sampler's draw (empty without a sampler)."""
+    scenario's sampler is not drawn), else the draw of the scenario's ``model`` sampler
+    (``sample``: the Monte Carlo model; ``spread``: the claims distribution); empty
+    without one."""
     if grid:
         return grid_point(grid, trial)
-    if scenario.sample is None:
+    sampler = sampler_of(scenario, model)
+    if sampler is None:
         return {}
     rng = trial_generators(seed, 1, start=trial)[0]
-    return dict(scenario.sample(values, rng))
+    return dict(sampler(values, rng))
+
+
+MODELS = ("sample", "spread")
+
+
+def sampler_of(scenario: Scenario, model: str) -> Any:
+    if model not in MODELS:
+        raise SettingError(f"model must be one of {MODELS}, got {model!r}")
+    return scenario.sample if model == "sample" else scenario.spread
 
 
 def prepare_trial(
@@ -175,12 +191,13 @@ def prepare_trial(
     seed: int,
     trial: int,
     grid: Mapping[str, Sequence[Any]] | None = None,
+    model: str = "sample",
 ) -> tuple[Scenario, dict[str, Any], Experiment, dict[str, Any]]:
     """(scenario, resolved values, experiment, sample) of one trial. A key the user set
     (``overrides``) is held fixed: the sampler's draw of it is dropped."""
     scenario = get_scenario(scenario_id)
     nominal = resolve(scenario, controller, overrides)
-    sample = trial_sample(scenario, nominal, seed, trial, grid)
+    sample = trial_sample(scenario, nominal, seed, trial, grid, model)
     if not grid:
         sample = {k: v for k, v in sample.items() if k not in overrides}
     _, _, values, exp = prepare(scenario_id, controller, {**dict(overrides), **sample})
@@ -375,7 +392,7 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
     exps, samples, values_all = [], [], []
     for i in range(task.start, task.stop):
         scenario, values, exp, sample = prepare_trial(
-            a.scenario, a.controller, a.overrides, a.seed, i, a.grid
+            a.scenario, a.controller, a.overrides, a.seed, i, a.grid, a.model
         )
         check_config(exp.config, task.config, i, a.scenario)
         exps.append(exp)
@@ -726,7 +743,7 @@ def _trial0(args: MonteCarloArgs) -> tuple[Any, Any, Experiment | None, Any]:
     a trial-0 that cannot be built is left to its chunk (counted as errored)."""
     try:
         return prepare_trial(
-            args.scenario, args.controller, args.overrides, args.seed, 0, args.grid
+            args.scenario, args.controller, args.overrides, args.seed, 0, args.grid, args.model
         )
     except (SettingError, ValueError):
         return None, None, None, None
@@ -752,8 +769,10 @@ def monte_carlo_args(
     overrides: Mapping[str, Any] | None = None,
     plugins: Sequence[str | Path] = (),
     grid: Mapping[str, Sequence[Any]] | None = None,
+    model: str = "sample",
 ) -> MonteCarloArgs:
-    """Validated arguments (plugins loaded, grid checked against the scenario's keys)."""
+    """Validated arguments (plugins loaded, every grid value checked against its key's
+    rule before anything runs)."""
     if n_trials < 1 or chunk < 1 or batch < 1 or workers < 1:
         raise SettingError("trials, chunk, batch and workers must all be >= 1")
     for p in plugins:
@@ -765,7 +784,11 @@ def monte_carlo_args(
             raise SettingError("every swept key needs at least one value")
         if int(n_trials) != grid_size(grid):
             raise SettingError(f"a sweep has {grid_size(grid)} trials (the grid's size)")
-        resolve(scenario, controller or scenario.default_controller, dict(grid_point(grid, 0)))
+        for key, values in grid.items():
+            for value in values:
+                resolve(scenario, controller or scenario.default_controller, {key: value})
+    if model != "sample" and sampler_of(scenario, model) is None:
+        raise SettingError(f"{scenario_id} has no {model!r} sampler")
     return MonteCarloArgs(
         scenario_id,
         controller or scenario.default_controller,
@@ -775,6 +798,7 @@ def monte_carlo_args(
         int(batch),
         dict(overrides or {}),
         grid,
+        model,
     )
 
 
@@ -789,7 +813,7 @@ def plan(
     only the chunks ``out_dir``'s manifest does not already hold."""
     t0 = time.perf_counter()
     scenario, values, exp0, _ = prepare_trial(
-        args.scenario, args.controller, args.overrides, args.seed, 0, args.grid
+        args.scenario, args.controller, args.overrides, args.seed, 0, args.grid, args.model
     )
     prepare_s = time.perf_counter() - t0
     pending = None
@@ -832,11 +856,14 @@ def run_montecarlo(
     max_chunks: int | None = None,
     grid: Mapping[str, Sequence[Any]] | None = None,
     check: bool = True,
+    model: str = "sample",
 ) -> MonteCarloResult:
     """Run (or resume) ``n_trials`` trials of a scenario into ``out_dir``.
 
     ``grid`` makes it a sweep (see :func:`run_sweep`): trial i is the i-th point of the
-    Cartesian product of the grid, and ``n_trials`` must equal its size.
+    Cartesian product of the grid, and ``n_trials`` must equal its size. ``model``
+    ``"spread"`` draws from the scenario's claims distribution instead of its Monte Carlo
+    model (the reports' claim fractions).
 
     ``scheduler``: None starts a ``LocalCluster`` of ``workers`` processes (one thread
     each); an address uses that cluster; ``"synchronous"`` runs in this process without
@@ -856,6 +883,7 @@ def run_montecarlo(
         overrides=overrides,
         plugins=plugins,
         grid=grid,
+        model=model,
     )
     if check:
         try:
