@@ -76,7 +76,7 @@ def test_report_command_refuses_a_tree_without_runs(tmp_path):
 def test_ctrl_c_in_reproduce_exits_130_and_says_how_to_continue(monkeypatch, tmp_path):
     from fixedtime.report import arm_admittance
 
-    def interrupted(out_dir, runs):
+    def interrupted(out_dir, runs, claims_trials=0):
         runs.stage("simulating", "fig2/tsm")
         raise KeyboardInterrupt
 

@@ -1,6 +1,6 @@
 """``fixedtime reproduce`` and ``fixedtime report``: papers' reports, and the results index.
 
-    fixedtime reproduce PAPER|all [--out DIR] [--resume] [--no-progress]
+    fixedtime reproduce PAPER|all [--out DIR] [--resume] [--claims-trials N] [--no-progress]
     fixedtime report DIR [--no-progress]
 
 ``reproduce`` simulates every run of a paper into ``DIR/<paper>/runs`` and writes its
@@ -15,6 +15,8 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+
+from fixedtime.report.spread import CLAIMS_TRIALS
 
 ProgressOpt = Annotated[
     bool, typer.Option(help="Progress per paper and run on stderr (a bar on a terminal).")
@@ -61,6 +63,14 @@ def reproduce(
         bool, typer.Option(help="Reuse saved runs made with the same parameters.")
     ] = False,
     progress: ProgressOpt = True,
+    claims_trials: Annotated[
+        int,
+        typer.Option(
+            help="Trials of each scenario's claims distribution over which every comparative "
+            "claim is also decided (its fraction and 95 % Wilson interval); 0 skips.",
+            min=0,
+        ),
+    ] = CLAIMS_TRIALS,
 ) -> None:
     """Regenerate a paper's figures and tables and a report of its claims."""
     from fixedtime.report.reproduce import REPRODUCTIONS, reproduce_paper
@@ -73,7 +83,9 @@ def reproduce(
     try:
         for key in keys:
             mode = "resume" if resume else "simulate"
-            summary = reproduce_paper(key, out / key, mode=mode, progress=progress)
+            summary = reproduce_paper(
+                key, out / key, mode=mode, progress=progress, claims_trials=claims_trials
+            )
             typer.echo(summary.text)
             if not summary.ok:
                 failed.append(key)

@@ -333,7 +333,7 @@ def theorem_claims(res: RunResult, s_tol: float = 1e-3) -> tuple[list[Claim], pd
 N_RUNS = 5  # runs per reproduction (the progress total)
 
 
-def reproduce(out_dir: Path, runs: Runs | None = None) -> Summary:
+def reproduce(out_dir: Path, runs: Runs | None = None, claims_trials: int = 0) -> Summary:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     runs = runs or Runs("arm-admittance")

@@ -95,8 +95,17 @@ def write_summary(
         "paper": summary.paper,
         "title": title or old.get("title", summary.paper),
         "claims": [
-            {"claim": c.claim, "source": c.source, "holds": c.holds} for c in summary.claims
+            {
+                "claim": c.claim,
+                "source": c.source,
+                "holds": c.holds,
+                "fraction": c.fraction,
+                "trials": c.trials,
+                "flagged": c.flagged,
+            }
+            for c in summary.claims
         ],
+        "claims_trials": summary.claims_trials,
         "figures": sorted((p.name for p in paper_dir.glob("*.png")), key=_natural),
         "bounds": bound_checks(summary.paper),
         "runs": run_times(paper_dir),

@@ -305,7 +305,7 @@ RATE_CONFIGS = {  # FTDOB-NFTBS on quadrotor/table3, Table 2 gains throughout
 N_RUNS = 2 + 2 * len(CONTROLLERS) + len(RATE_CONFIGS)  # runs per reproduction
 
 
-def reproduce(out_dir: Path, runs: Runs | None = None) -> Summary:
+def reproduce(out_dir: Path, runs: Runs | None = None, claims_trials: int = 0) -> Summary:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     runs = runs or Runs("quadrotor")

@@ -3,54 +3,12 @@
 from __future__ import annotations
 
 import importlib
-import math
+import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import pandas as pd
-
-
-@dataclass(frozen=True)
-class Claim:
-    """One claim of a paper, checked with our numbers.
-
-    ``published`` and ``ours`` are numbers where the paper gives one (``ratio`` is then
-    ours / published), otherwise ``published`` is the paper's words and ``ours`` the
-    measurement that decides ``holds``.
-    """
-
-    claim: str
-    source: str
-    ours: float | str
-    published: float | str = ""
-    holds: bool | None = None
-    unit: str = ""
-    note: str = ""
-
-    @property
-    def ratio(self) -> float | None:
-        if isinstance(self.ours, (int, float)) and isinstance(self.published, (int, float)):
-            return self.ours / self.published if self.published else math.nan
-        return None
-
-
-def claims_frame(claims: list[Claim]) -> pd.DataFrame:
-    return pd.DataFrame(
-        [
-            {
-                "claim": c.claim,
-                "source": c.source,
-                "published": c.published,
-                "ours": c.ours,
-                "unit": c.unit,
-                "ratio": c.ratio if c.ratio is not None else "",
-                "holds": {True: "yes", False: "NO", None: "n/a"}[c.holds],
-                "note": c.note,
-            }
-            for c in claims
-        ]
-    )
+from fixedtime.report.claims import Claim, claims_frame  # noqa: F401  (re-exported)
 
 
 @dataclass(frozen=True)
@@ -58,6 +16,7 @@ class Summary:
     paper: str
     claims: list[Claim] = field(default_factory=list)
     out_dir: Path | None = None
+    claims_trials: int = 0  # N of the claims distribution (0: decided at the paper's setting)
 
     @property
     def ok(self) -> bool:
@@ -70,7 +29,11 @@ class Summary:
         lines = [f"{self.paper}: {n_yes} claims reproduced, {n_no} not, report in {self.out_dir}"]
         for c in self.claims:
             mark = {True: "yes", False: "NO ", None: "n/a"}[c.holds]
-            lines.append(f"  [{mark}] {c.claim} ({c.source}): ours {_fmt(c.ours)} {c.unit}")
+            frac = f"; holds in {c.fraction:.0%} of {c.trials} trials" if c.trials else ""
+            flag = " FLAGGED (under half)" if c.flagged else ""
+            lines.append(
+                f"  [{mark}] {c.claim} ({c.source}): ours {_fmt(c.ours)} {c.unit}{frac}{flag}"
+            )
         return "\n".join(lines)
 
 
@@ -97,21 +60,34 @@ class ReproductionInterrupted(KeyboardInterrupt):
 
 
 def reproduce_paper(
-    key: str, out_dir: str | Path, mode: str = "simulate", progress: bool = False
+    key: str,
+    out_dir: str | Path,
+    mode: str = "simulate",
+    progress: bool = False,
+    claims_trials: int | None = None,
 ) -> Summary:
     """Reproduce paper ``key`` into ``out_dir`` (``mode``: simulate, replay the saved runs,
-    or resume: simulate only what is not saved), then write its ``summary.json``."""
+    or resume: simulate only what is not saved), then write its ``summary.json``.
+    ``claims_trials``: N of the claims distribution (default
+    :data:`~fixedtime.report.spread.CLAIMS_TRIALS`; a replay reuses the saved N)."""
     from fixedtime.progress import Progress
     from fixedtime.report.index import write_summary
     from fixedtime.report.runs import Runs
+    from fixedtime.report.spread import CLAIMS_TRIALS
 
     module = importlib.import_module(REPRODUCTIONS[key])
     out = Path(out_dir)
+    if claims_trials is None:
+        saved = out / "summary.json"
+        old = json.loads(saved.read_text()) if saved.exists() else {}
+        claims_trials = old.get("claims_trials", 0) if mode == "replay" else CLAIMS_TRIALS
+    if claims_trials < 0:
+        raise ValueError(f"claims_trials must be >= 0, got {claims_trials}")
     t0 = time.perf_counter()
     with Progress(key, total=module.N_RUNS, enabled=progress) as bar:
         runs = Runs(key, mode, bar)  # type: ignore[arg-type]
         try:
-            summary: Summary = module.reproduce(out, runs)
+            summary: Summary = module.reproduce(out, runs, claims_trials=claims_trials)
             wall = time.perf_counter() - t0
             runs.stage("reporting", "summary.json, bound checks")
             write_summary(out, key, summary, wall, mode)

@@ -189,6 +189,7 @@ class Runs:
             int(kwargs.get("chunk", mc.DEFAULT_CHUNK)),
             int(kwargs.get("batch", mc.BATCH)),
             dict(kwargs.get("overrides") or {}),
+            model=kwargs.get("model", "sample"),
         )
         try:
             mc.check_arguments(manifest, args, out_dir)

@@ -492,7 +492,7 @@ def _mc_true_params(ds: xr.Dataset, values: dict) -> list:
 N_RUNS = 2 + len(CONTROLLERS) + 1  # runs per reproduction (the Monte Carlo is one)
 
 
-def reproduce(out_dir: Path, runs: Runs | None = None) -> Summary:
+def reproduce(out_dir: Path, runs: Runs | None = None, claims_trials: int = 0) -> Summary:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     runs = runs or Runs("space-manipulator")

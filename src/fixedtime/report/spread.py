@@ -35,9 +35,11 @@ def spread_trials(
     n_trials: int,
     out_dir: Path,
     seed: int = CLAIMS_SEED,
-    progress: Any = None,
+    runs: Any = None,
 ) -> list[Runs]:
-    """``n_trials`` trials of every spec, as one ``{name: TrialRun}`` per trial."""
+    """``n_trials`` trials of every spec, as one ``{name: TrialRun}`` per trial. With a
+    :class:`~fixedtime.report.runs.Runs` provider the stores are simulated, resumed or
+    (``fixedtime report``) only read, as its mode says."""
     from fixedtime.analysis import montecarlo as mc
     from fixedtime.scenarios.registry import get_scenario, resolve
 
@@ -46,28 +48,27 @@ def spread_trials(
         scenario = get_scenario(spec.scenario)
         if scenario.spread is None:
             raise ValueError(f"{spec.scenario} has no claims distribution (Scenario.spread)")
-        if progress is not None:
-            progress.stage("simulating", f"claims distribution: {name}, {n_trials} trials")
-        result = mc.run_montecarlo(
-            spec.scenario,
-            n_trials,
+        kwargs = dict(
             controller=spec.controller,
             seed=seed,
             overrides=dict(spec.overrides),
-            out_dir=Path(out_dir) / name.replace("/", "_"),
             scheduler="synchronous",
             model="spread",
-            progress=False,
         )
-        ds = result.open().load()
+        out = Path(out_dir) / name.replace("/", "_")
+        if runs is not None:
+            ds = runs.montecarlo(spec.scenario, n_trials, out, **kwargs)
+        else:
+            ds = mc.run_montecarlo(spec.scenario, n_trials, out_dir=out, progress=False, **kwargs)
+            ds = ds.open().load()
         nominal = resolve(scenario, spec.controller, spec.overrides)
-        runs = []
+        trials = []
         for i in range(n_trials):
             draw = mc.trial_sample(scenario, nominal, seed, i, model="spread")
             draw = {k: v for k, v in draw.items() if k not in spec.overrides}
             values = resolve(scenario, spec.controller, {**dict(spec.overrides), **draw})
-            runs.append(TrialRun(ds.isel(trial=i), values))
-        per_name[name] = runs
+            trials.append(TrialRun(ds.isel(trial=i), values))
+        per_name[name] = trials
     return [{name: per_name[name][i] for name in specs} for i in range(n_trials)]
 
 
@@ -78,7 +79,7 @@ def decide_over(
     n_trials: int,
     out_dir: Path,
     seed: int = CLAIMS_SEED,
-    progress: Any = None,
+    runs: Any = None,
 ) -> list[Claim]:
     """``claims`` (decided at the paper's setting, one per check) with, for each check
     with ``spread``, the fraction of the ``n_trials`` trials for which it holds."""
@@ -88,7 +89,7 @@ def decide_over(
     if n_trials <= 0 or not spread:
         return list(claims)
     names = sorted({n for c in spread for n in c.needs})
-    trials = spread_trials({n: specs[n] for n in names}, n_trials, out_dir, seed, progress)
+    trials = spread_trials({n: specs[n] for n in names}, n_trials, out_dir, seed, runs)
     out = []
     for check, claim in zip(checks, claims, strict=True):
         out.append(with_fraction(claim, *check.over(trials)) if check.spread else claim)
