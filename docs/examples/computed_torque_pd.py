@@ -13,6 +13,7 @@ from __future__ import annotations
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import positive
 from fixedtime.plants.arm2 import ArmParams, coriolis_matrix, gravity_vector, mass_matrix
+from fixedtime.scenarios import schema
 from fixedtime.scenarios.registry import ControllerSpec, Param, register_controller
 
 
@@ -46,7 +47,10 @@ register_controller(
         name="ct-pd",
         family="arm2",  # available on every arm scenario
         build=lambda v, ctx: ComputedTorquePD(model=ctx["model"], kp=v["kp"], kd=v["kd"]),
-        params={"kp": Param(100.0, "1/s^2", "example"), "kd": Param(20.0, "1/s", "example")},
+        params={
+            "kp": Param(100.0, "1/s^2", "example", "proportional gain", schema.positive()),
+            "kd": Param(20.0, "1/s", "example", "derivative gain", schema.positive()),
+        },
         description="computed-torque PD (docs/extending.md example)",
     )
 )
