@@ -6,6 +6,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 
+from fixedtime.report.claims import mutation_flips
 from fixedtime.report.reproduce import reproduce_paper
 
 pytestmark = pytest.mark.slow
@@ -54,4 +55,32 @@ def test_physical_invariants_of_the_interaction_study(out):
 
 def test_theorem_stage_two_holds(out):
     claims = pd.read_csv(out / "claims.csv").set_index("claim")
-    assert claims.loc["then |e_i| <= theta within T2 (eq. 38)", "holds"] == "yes"
+    assert claims.loc["From S = 0, |e_i| <= theta within T2 (eq. 38)", "holds"] == "yes"
+
+
+def _saved_runs(out):
+    from fixedtime.report import arm_admittance as arm
+    from fixedtime.report.runs import Runs
+
+    provider = Runs("arm-admittance", "replay")
+    return arm, {
+        name: provider.run(spec.scenario, spec.controller, dict(spec.overrides), out / "runs" / sub)
+        for name, (spec, sub) in arm.RUNS.items()
+    }
+
+
+def test_every_held_claim_flips_under_its_breaks_on_the_real_runs(out):
+    arm, runs = _saved_runs(out)
+    checks = arm.all_checks({k: r.values for k, r in runs.items()})
+    held = [c for c in checks if c.decide(runs).holds]
+    assert len(held) >= 8
+    for check in held:
+        assert mutation_flips(check, runs) == (True, False), check.claim
+
+
+def test_claims_over_the_distribution_are_reported(out):
+    claims = pd.read_csv(out / "claims.csv")
+    spread = claims[claims["holds over trials [%]"].notna()]
+    assert len(spread) >= 6
+    assert all(" of 64" in str(x) for x in spread["holds over trials [%]"])
+    assert (out / "runs" / "claims" / "tsm" / "manifest.json").exists()

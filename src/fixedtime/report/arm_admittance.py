@@ -6,8 +6,12 @@ We state each one, decide it with our measurements, and give the numbers behind 
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import Any
 
+import jax
+import jax.numpy as jnp
 import matplotlib
 
 matplotlib.use("Agg")
@@ -16,12 +20,24 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from fixedtime.analysis.metrics import settling_time  # noqa: E402
+from fixedtime.analysis.metrics import iae, settling_time  # noqa: E402
 from fixedtime.core.fixed_time import ArmT1, ArmT2  # noqa: E402
+from fixedtime.plants.arm2 import ArmParams, gravity_vector, mass_matrix  # noqa: E402
+from fixedtime.report.claims import (  # noqa: E402
+    Check,
+    Rule,
+    Run,
+    Runs,
+    TrialRun,
+    at_least,
+    at_most,
+    claims_frame,
+    perturb,
+)
 from fixedtime.report.document import INDEX_NAV, Document  # noqa: E402
-from fixedtime.report.reproduce import Claim, Summary, claims_frame  # noqa: E402
-from fixedtime.report.runs import Runs  # noqa: E402
-from fixedtime.runner import RunResult  # noqa: E402
+from fixedtime.report.reproduce import Summary  # noqa: E402
+from fixedtime.report.runs import Runs as RunProvider  # noqa: E402
+from fixedtime.report.spread import RunSpec, decide_over  # noqa: E402
 
 PAPER = "manipulator-admittance-rbfnn"
 BANDS = (1e-2, 1e-3)  # rad: settling bands reported for Fig. 2
@@ -37,7 +53,7 @@ def _save(fig: plt.Figure, path: Path) -> Path:
 def figure2(runs: dict[str, xr.Dataset], path: Path) -> Path:
     """Fig. 2: angle tracking errors of the two controllers."""
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    labels = {"nsft": "NS (fixed-time)", "tsm": "TSM"}
+    labels = {"nsft": "NS (fixed-time)", "tsm": "TSM", "tsm-fair": "TSM (tuned)"}
     for i, (name, ds) in enumerate(runs.items()):
         for j, ax in enumerate(axes):
             ax.plot(
@@ -99,6 +115,11 @@ def figure5(ds: xr.Dataset, limit: float, path: Path) -> Path:
     return _save(fig, path)
 
 
+# ----------------------------------------------------------------------------- measures
+def _t(run: Run) -> np.ndarray:
+    return np.asarray(run.dataset.time.values, float)
+
+
 def _settle(ds: xr.Dataset, band: float) -> dict[str, float]:
     st = settling_time(ds.e, band=band)
     out = {f"joint {j + 1}": float(st.isel(e_component=j)) for j in range(2)}
@@ -106,176 +127,284 @@ def _settle(ds: xr.Dataset, band: float) -> dict[str, float]:
     return out
 
 
-def fig2_claims(runs: dict[str, RunResult]) -> tuple[list[Claim], pd.DataFrame]:
-    ns, tsm = runs["nsft"].dataset, runs["tsm"].dataset
-    rows, claims = [], []
-    for band in BANDS:
-        a, b = _settle(ns, band), _settle(tsm, band)
-        for k in a:
-            rows.append(
-                {
-                    "band [rad]": band,
-                    "signal": k,
-                    "NS settling [s]": a[k],
-                    "TSM settling [s]": b[k],
-                    "TSM / NS": b[k] / a[k],
-                }
-            )
-    table = pd.DataFrame(rows)
-    both_converge = bool(np.isfinite(table[["NS settling [s]", "TSM settling [s]"]]).all().all())
-    claims.append(
-        Claim(
-            "Both controllers converge the angle tracking error",
-            "Sec. IV-A, Fig. 2",
-            f"settle into 1e-3 rad: NS {_settle(ns, 1e-3)['norm']:.3f} s, "
-            f"TSM {_settle(tsm, 1e-3)['norm']:.3f} s",
-            "both converge",
-            both_converge,
-        )
-    )
-    for band in BANDS:
-        a, b = _settle(ns, band)["norm"], _settle(tsm, band)["norm"]
-        claims.append(
-            Claim(
-                f"The non-singular fixed-time controller converges faster than TSM (|e| into "
-                f"{band:g} rad)",
-                "Sec. IV-A, Fig. 2",
-                b / a,
-                "faster (no number given)",
-                bool(b > a),
-                "x (TSM/NS)",
-                f"settling of the norm of e: NS {a:.3f} s, TSM {b:.3f} s (per joint in the table). "
-                "Inside |e_i| <= theta the NS manifold is only asymptotic (eq. 39-40); TSM gains "
-                "are our choice (docs/assumptions.md)",
-            )
-        )
-    iae_ns = float(runs["nsft"].metrics.query("metric == 'iae' and signal == 'e'").value.sum())
-    iae_tsm = float(runs["tsm"].metrics.query("metric == 'iae' and signal == 'e'").value.sum())
-    claims.append(
-        Claim(
-            "NS has the smaller accumulated tracking error (IAE, both joints)",
-            "Sec. IV-A, Fig. 2",
-            iae_tsm / iae_ns,
-            "better tracking (no number given)",
-            bool(iae_tsm > iae_ns),
-            "x (TSM/NS)",
-            f"IAE summed over joints: NS {iae_ns:.4f} rad s, TSM {iae_tsm:.4f} rad s",
-        )
-    )
-    return claims, table
+def _iae(run: Run) -> float:
+    return float(iae(run.dataset.e).sum())
 
 
-def interaction_claims(ds: xr.Dataset, v: dict) -> tuple[list[Claim], pd.DataFrame]:
-    t = ds.time
-    dev = np.abs(ds.q_ref - ds.q_des.values)
-    on, off, tf = float(v["tau_e_on"]), float(v["tau_e_off"]), float(t[-1])
-    before = float(dev.sel(time=slice(on - 1.0, on)).max())
-    during = dev.sel(time=slice(on, off)).max("time")
-    after_end = float(dev.sel(time=slice(tf - 1.0, tf)).max())
-    # return time after the torque is withdrawn: |q_r - q_d| back within 10 % of its peak
-    peak = float(during.max())
-    ret = settling_time(
-        (ds.q_ref - ds.q_des.values).rename(q_ref_component="c"),
-        band=0.1 * peak,
-        norm=True,
-        t_start=off,
-    )
-    e_abs = np.abs(ds.e)
-    e_late = float(e_abs.sel(time=slice(2.0, tf)).max())
-    e_settle = float(settling_time(ds.e, band=1e-2, norm=True, t_end=on))
-    u_app = np.abs(ds.u_applied)
-    limit = float(v["torque_limit"])
-    sat = np.abs(ds.u) > limit
-    sat_time = float((sat.any("u_component") * float(ds.time[1] - ds.time[0])).sum())
-    first_sat_end = float(ds.time.where(~sat.any("u_component"), drop=True)[0])
-    claims = [
-        Claim(
-            "Before the interaction the modified reference coincides with q_d",
-            "Sec. IV-B, Fig. 3",
-            before,
-            "q_r -> q_d",
-            bool(before < 1e-2),
-            "rad",
-            f"max |q_r - q_d| over [{on - 1:g}, {on:g}] s",
-        ),
-        Claim(
-            "The external torque makes q_r deviate from q_d",
-            "Sec. IV-B, Fig. 3",
-            peak,
-            "a large change",
-            bool(peak > 10 * max(before, 1e-6)),
-            "rad",
-            f"max |q_r - q_d| over [{on:g}, {off:g}] s; joint 1 {float(during[0]):.4f}, "
-            f"joint 2 {float(during[1]):.4f}",
-        ),
-        Claim(
-            "After the torque is withdrawn q_r returns to q_d",
-            "Sec. IV-B, Fig. 3",
-            float(ret),
-            "gradually coincides again",
-            bool(after_end < 0.1 * peak),
-            "s",
-            f"time after {off:g} s for |q_r - q_d| to stay within 10 % of its peak; "
-            f"|q_r - q_d| at the end {after_end:.2e} rad",
-        ),
-        Claim(
-            "The arm quickly tracks the modified trajectory",
-            "Sec. IV-B, Fig. 4",
-            e_late,
-            "tracks quickly",
-            bool(e_late < 0.05),
-            "rad",
-            f"max |q_r - q| after 2 s; |e| enters 1e-2 rad at {e_settle:.3f} s",
-        ),
-        Claim(
-            "Torque stays within the 50 N m limit, saturated at the beginning",
-            "Sec. IV-B, Fig. 5",
-            float(u_app.max()),
-            limit,
-            bool(float(u_app.max()) <= limit + 1e-9 and sat_time > 0 and first_sat_end < on),
-            "N m",
-            f"peak applied torque; commanded torque above the limit for {sat_time:.3f} s, "
-            f"first unsaturated at t = {first_sat_end:.3f} s",
-        ),
-    ]
-    table = pd.DataFrame(
-        {
-            "quantity": [
-                "max |q_r - q_d| before tau_e [rad]",
-                "max |q_r - q_d| during tau_e [rad]",
-                "return time after tau_e [s]",
-                "|q_r - q_d| at the end [rad]",
-                "max |q_r - q| after 2 s [rad]",
-                "peak applied torque [N m]",
-                "time saturated [s]",
-            ],
-            "value": [before, peak, float(ret), after_end, e_late, float(u_app.max()), sat_time],
-        }
-    )
-    return claims, table
-
-
-def _first_time(mask: xr.DataArray) -> float:
-    """First time at which ``mask`` holds and keeps holding (NaN if never)."""
-    ok = mask.values
-    t = mask.time.values
-    bad = np.nonzero(~ok)[0]
+def _first_time(ok: np.ndarray, t: np.ndarray) -> float:
+    """First time from which ``ok`` holds for good (NaN if the last sample fails)."""
+    bad = np.nonzero(~np.asarray(ok, bool))[0]
     if len(bad) == 0:
         return float(t[0])
     return float(t[bad[-1] + 1]) if bad[-1] + 1 < len(t) else float("nan")
 
 
-def theorem_claims(res: RunResult, s_tol: float = 1e-3) -> tuple[list[Claim], pd.DataFrame]:
-    """Theorem 1 of the arm paper on the unsaturated, undisturbed true-model loop:
-    S reaches 0 within T1 (eq. 35), then |e_i| <= theta within T2 (eq. 38)."""
-    ds, v = res.dataset, res.values
-    t_reach = _first_time((np.abs(ds.s) <= s_tol).all("s_component"))
+def _abs_max(da: xr.DataArray, lo: float, hi: float) -> float:
+    w = np.abs(da.sel(time=slice(lo, hi)).values)
+    return float(w.max()) if w.size else float("nan")
+
+
+def _ratio(a: float, b: float) -> float:
+    return a / b if b > 0 else float("nan")
+
+
+def _deviation(run: Run) -> xr.DataArray:
+    """|q_r - q_d| per joint."""
+    ds = run.dataset
+    return np.abs(ds.q_ref - ds.q_des.values)
+
+
+def _before(run: Run) -> float:
+    on = float(run.values["tau_e_on"])
+    return _abs_max(_deviation(run), on - 1.0, on)
+
+
+def _peak(run: Run) -> float:
+    v = run.values
+    return _abs_max(_deviation(run), float(v["tau_e_on"]), float(v["tau_e_off"]))
+
+
+def _after_end(run: Run) -> float:
+    tf = float(_t(run)[-1])
+    return _abs_max(_deviation(run), tf - 1.0, tf)
+
+
+def _saturated(run: Run) -> np.ndarray:
+    """Samples at which the commanded torque exceeds the limit on some joint."""
+    limit = float(run.values["torque_limit"])
+    return np.asarray((np.abs(run.dataset.u) > limit).any("u_component").values, bool)
+
+
+def _initial_episode_end(run: Run) -> float:
+    """End of the saturation episode that starts at t = 0 (0 if unsaturated at t = 0, the
+    horizon if saturated throughout), or NaN if the torque saturates again afterwards."""
+    sat, t = _saturated(run), _t(run)
+    if not sat[0]:
+        return 0.0
+    free = np.nonzero(~sat)[0]
+    if len(free) == 0:
+        return float(t[-1])
+    end = free[0]
+    return float(t[end]) if not sat[end:].any() else float("nan")
+
+
+def _plant(values: Mapping[str, Any]) -> ArmParams:
+    """The true arm of a run (L x L_scale, as the scenario builds it)."""
+    L = tuple(float(x) * float(s) for x, s in zip(values["L"], values["L_scale"], strict=True))
+    return ArmParams(L=L, g=float(values["g"]), l2=float(values["l2"]))
+
+
+def _true_terms(run: Run) -> tuple[np.ndarray, np.ndarray]:
+    """The true plant's M(q) (row-major, 4) and G(q) along the run."""
+    p = _plant(run.values)
+    q = jnp.asarray(run.dataset.q.transpose("time", ...).values, float)
+    M = np.asarray(jax.vmap(lambda qi: mass_matrix(p, qi))(q)).reshape(len(q), 4)
+    G = np.asarray(jax.vmap(lambda qi: gravity_vector(p, qi))(q))
+    return M, G
+
+
+def _model_errors(run: Run, window: float = 1.0) -> tuple[float, float]:
+    """Relative errors |G_hat - G| / |G| and |M_hat - M|_F / |M|_F, averaged over the last
+    ``window`` seconds."""
+    ds, t = run.dataset, _t(run)
+    late = t >= t[-1] - window
+    M, G = _true_terms(run)
+    Gh, Mh = np.asarray(ds.G_hat.values), np.asarray(ds.M_hat.values)
+    rel = lambda a, b: float(  # noqa: E731
+        np.mean(np.linalg.norm(a[late] - b[late], axis=1) / np.linalg.norm(b[late], axis=1))
+    )
+    return rel(Gh, G), rel(Mh, M)
+
+
+def inertia_bounds(values: Mapping[str, Any], n: int = 721) -> tuple[float, float]:
+    """inf and sup over q2 of the eigenvalues of the true plant's M (it depends on q2 only):
+    the lambda_min(M), lambda_max(M) of eq. 34-35 for the model in use."""
+    p = _plant(values)
+    q = jnp.stack([jnp.zeros(n), jnp.linspace(0.0, 2 * jnp.pi, n)], axis=1)
+    ev = np.linalg.eigvalsh(np.asarray(jax.vmap(lambda qi: mass_matrix(p, qi))(q)))
+    return float(ev.min()), float(ev.max())
+
+
+# ----------------------------------------------------------------------------- breaks
+def _interp_time(run: Run, var: str, source_t: np.ndarray) -> np.ndarray:
+    """``var`` resampled at ``source_t`` (clamped to the run): the signal played at
+    other times."""
+    da = run.dataset[var]
+    t = _t(run)
+    vals = np.asarray(da.transpose("time", ...).values, float)
+    flat = vals.reshape(len(t), -1)
+    out = np.stack([np.interp(source_t, t, flat[:, k]) for k in range(flat.shape[1])], axis=1)
+    return out.reshape(vals.shape)
+
+
+def stretched(run: Run, var: str, factor: float) -> TrialRun:
+    """``var(t / factor)``: the same transient, ``factor`` times slower."""
+    return perturb(run, **{var: _interp_time(run, var, _t(run) / factor)})
+
+
+def delayed(run: Run, var: str, delay: float) -> TrialRun:
+    """``var(t - delay)``, held at its initial value before ``delay``."""
+    return perturb(run, **{var: _interp_time(run, var, _t(run) - delay)})
+
+
+def _windowed(run: Run, var: str, lo: float, hi: float, f: Callable) -> TrialRun:
+    da = run.dataset[var]
+    mask = ((da.time >= lo) & (da.time <= hi)).values
+    vals = np.asarray(da.values, float).copy()
+    vals[mask] = f(vals[mask])
+    return perturb(run, **{var: vals})
+
+
+# ----------------------------------------------------------------------------- claims
+def _comparison_checks(tsm: str, label: str) -> list[Check]:
+    """The comparative claims of Sec. IV-A against one TSM run (``tsm``)."""
+    src = "Sec. IV-A, Fig. 2"
+
+    def slower(runs: Runs) -> Runs:  # the NS transient three times slower
+        return {**runs, "nsft": stretched(runs["nsft"], "e", 3.0)}
+
+    def norm_ratio(band: float) -> Callable[[Runs], float]:
+        return lambda r: _ratio(
+            _settle(r[tsm].dataset, band)["norm"], _settle(r["nsft"].dataset, band)["norm"]
+        )
+
+    def joint_ratio(r: Runs) -> float:
+        out = []
+        for band in BANDS:
+            a, b = _settle(r["nsft"].dataset, band), _settle(r[tsm].dataset, band)
+            out += [_ratio(b[f"joint {j}"], a[f"joint {j}"]) for j in (1, 2)]
+        return float(np.min(out))
+
+    def norm_note(band: float) -> Callable[[Runs, float], str]:
+        def note(r: Runs, x: float) -> str:
+            a, b = _settle(r["nsft"].dataset, band), _settle(r[tsm].dataset, band)
+            return (
+                f"settling of |e| into {band:g} rad: NS {a['norm']:.3f} s, {label} "
+                f"{b['norm']:.3f} s; per joint NS {a['joint 1']:.3f} / {a['joint 2']:.3f} s, "
+                f"{label} {b['joint 1']:.3f} / {b['joint 2']:.3f} s. 'Faster' (no number) read "
+                "as TSM/NS settling > 1 on the norm; inside |e_i| <= theta the NS manifold is "
+                "only asymptotic (eq. 39-40)"
+            )
+
+        return note
+
+    def joint_note(r: Runs, x: float) -> str:
+        parts = []
+        for band in BANDS:
+            a, b = _settle(r["nsft"].dataset, band), _settle(r[tsm].dataset, band)
+            parts.append(
+                f"{band:g} rad: joint 1 {_ratio(b['joint 1'], a['joint 1']):.3f}, "
+                f"joint 2 {_ratio(b['joint 2'], a['joint 2']):.3f}"
+            )
+        return (
+            f"smallest {label}/NS settling ratio over joints and bands ({'; '.join(parts)}); "
+            "below 1 means that joint settles sooner under TSM"
+        )
+
+    checks = [
+        Check(
+            f"NS converges faster than {label} (|e| into {band:g} rad)",
+            src,
+            norm_ratio(band),
+            at_least(1.0, "faster: TSM/NS settling > 1", strict=True),
+            ("nsft", tsm),
+            f"x ({label}/NS)",
+            "faster (no number given)",
+            norm_note(band),
+            slower,
+            spread=True,
+        )
+        for band in BANDS
+    ]
+    checks.append(
+        Check(
+            f"NS converges faster than {label} on each joint (both bands)",
+            src,
+            joint_ratio,
+            at_least(1.0, "faster on every joint: each TSM/NS ratio > 1", strict=True),
+            ("nsft", tsm),
+            f"x ({label}/NS)",
+            "faster (no number given)",
+            joint_note,
+            slower,
+            spread=True,
+        )
+    )
+    checks.append(
+        Check(
+            f"NS has a smaller accumulated tracking error than {label} (IAE, both joints)",
+            src,
+            lambda r: _ratio(_iae(r[tsm]), _iae(r["nsft"])),
+            at_least(1.0, "better tracking: TSM/NS IAE > 1", strict=True),
+            ("nsft", tsm),
+            f"x ({label}/NS)",
+            "better tracking (no number given)",
+            lambda r, x: (
+                f"IAE summed over joints: NS {_iae(r['nsft']):.4f} rad s, "
+                f"{label} {_iae(r[tsm]):.4f} rad s"
+            ),
+            slower,
+            spread=True,
+        )
+    )
+    return checks
+
+
+def fig2_checks(tsms: Mapping[str, str], t_final: float) -> list[Check]:
+    """Sec. IV-A: both converge; NS faster and better than each TSM in ``tsms`` (run name
+    -> label)."""
+    names = ("nsft", *tsms)
+
+    def worst(r: Runs) -> float:
+        return float(np.max([_settle(r[n].dataset, 1e-3)["norm"] for n in names]))  # NaN wins
+
+    def offset(r: Runs) -> Runs:  # the first TSM keeps a 0.01 rad offset after 2 s
+        tsm = next(iter(tsms))
+        return {**r, tsm: _windowed(r[tsm], "e", 2.0, np.inf, lambda v: v + 0.01)}
+
+    converge = Check(
+        "Both controllers converge the angle tracking error",
+        "Sec. IV-A, Fig. 2",
+        worst,
+        at_most(t_final, f"|e| settles into 1e-3 rad within the {t_final:g} s run"),
+        names,
+        "s",
+        "both converge",
+        lambda r, x: (
+            "settling of |e| into 1e-3 rad: "
+            + ", ".join(f"{n} {_settle(r[n].dataset, 1e-3)['norm']:.3f} s" for n in names)
+        ),
+        offset,
+        spread=True,
+    )
+    out = [converge]
+    for name, label in tsms.items():
+        out += _comparison_checks(name, label)
+    return out
+
+
+def _t1_model(values: Mapping[str, Any], lmin: float, lmax: float) -> dict[str, float]:
+    """The model in use for :class:`ArmT1`: its lumped L1-L3 where ArmT1 takes them
+    (computing lambda(M) itself), else lambda_min(M), lambda_max(M) computed here."""
+    if "L1" in ArmT1.keys:
+        L = _plant(values).L
+        return {"L1": L[0], "L2": L[1], "L3": L[2]}
+    return {"lambda_min_M": lmin, "lambda_max_M": lmax}
+
+
+def theorem_checks(values: Mapping[str, Any], s_tol: float = 1e-3) -> list[Check]:
+    """Theorem 1 on the unsaturated, undisturbed true-model loop: S reaches 0 within T1
+    (eq. 35, run ``theorem``), then from S = 0 |e_i| <= theta within T2 (eq. 38, run
+    ``manifold``, started on S = 0 with |e_1(0)| > theta)."""
+    v = values
     theta = float(v["nsft.theta"])
-    t_band = _first_time((np.abs(ds.e) <= theta).all("e_component"))
+    lmin, lmax = inertia_bounds(v)
     k = dict(
         K3=min(v["nsft.K3"]), K4=min(v["nsft.K4"]), beta1=v["nsft.beta1"], beta2=v["nsft.beta2"]
     )
-    t1_printed, t1_max = ArmT1(**k, eig="min").bound(), ArmT1(**k, eig="max").bound()
+    k.update(_t1_model(v, lmin, lmax))
+    t1_printed = ArmT1(**k, eig="min").bound()
+    t1_max = ArmT1(**k, eig="max").bound()
     t2 = ArmT2(
         K1=min(v["nsft.K1"]),
         K2=min(v["nsft.K2"]),
@@ -283,102 +412,388 @@ def theorem_claims(res: RunResult, s_tol: float = 1e-3) -> tuple[list[Claim], pd
         alpha=v["nsft.alpha"],
         theta=theta,
     ).bound()
-    claims = [
-        Claim(
-            "S reaches the manifold within T1 (eq. 35)",
-            "Theorem 1, stage 1",
-            t_reach,
+
+    def reach(run: Run) -> float:
+        ok = (np.abs(run.dataset.s) <= s_tol).all("s_component").values
+        return _first_time(ok, _t(run))
+
+    def band(run: Run) -> float:
+        ok = (np.abs(run.dataset.e) <= theta).all("e_component").values
+        return _first_time(ok, _t(run))
+
+    def late_reach(r: Runs) -> Runs:
+        return {**r, "theorem": delayed(r["theorem"], "s", t1_max + 0.5)}
+
+    def late_band(r: Runs) -> Runs:
+        return {**r, "manifold": delayed(r["manifold"], "e", t2 + 0.5)}
+
+    src = "Theorem 1, stage 1"
+    eig = f"lambda(M) in [{lmin:.4f}, {lmax:.4f}] kg m^2 over q2 for the model in use"
+    return [
+        Check(
+            "S reaches the manifold within T1 (eq. 35, lambda_min(M) as printed)",
+            src,
+            lambda r: reach(r["theorem"]),
+            at_most(t1_printed, "within T1: a one-sided bound"),
+            ("theorem",),
+            "s",
             t1_printed,
-            bool(t_reach <= t1_printed),
-            "s",
-            f"first time |S_i| <= {s_tol:g} for good, no saturation or disturbance; T1 with "
-            f"lambda_min(M) as printed {t1_printed:.3f} s, with lambda_max(M) (the direction "
-            f"the inequality needs) {t1_max:.3f} s",
+            lambda r, x: (
+                f"first time |S_i| <= {s_tol:g} for good, no saturation or "
+                f"disturbance; {eig}; T1 with lambda_max(M) (the direction the inequality "
+                f"needs) {t1_max:.3f} s"
+            ),
+            late_reach,
+            spread=True,
         ),
-        Claim(
+        Check(
             "S reaches the manifold within T1 with lambda_max(M) (our correction of eq. 34)",
-            "Theorem 1, stage 1",
-            t_reach,
+            src,
+            lambda r: reach(r["theorem"]),
+            at_most(t1_max, "within T1: a one-sided bound"),
+            ("theorem",),
+            "s",
             t1_max,
-            bool(t_reach <= t1_max),
-            "s",
             "V = S^T M S / 2 <= lambda_max(M) |S|^2 / 2 is the inequality the proof needs; "
-            "the printed lambda_min(M) gives a smaller number that is not a bound",
+            f"the printed lambda_min(M) gives a smaller number that is not a bound; {eig}",
+            late_reach,
+            spread=True,
         ),
-        Claim(
-            "then |e_i| <= theta within T2 (eq. 38)",
+        Check(
+            "From S = 0, |e_i| <= theta within T2 (eq. 38)",
             "Theorem 1, stage 2",
-            max(t_band - t_reach, 0.0),
-            t2,
-            bool(t_band <= t_reach + t2),
+            lambda r: band(r["manifold"]) - reach(r["manifold"]),
+            at_most(t2, "within T2: a one-sided bound"),
+            ("manifold",),
             "s",
-            f"|e_i| <= theta = {theta:g} rad for good at {t_band:.3f} s",
+            t2,
+            lambda r, x: (
+                f"run started on S = 0 (q'(0) from eq. 20, |e_1(0)| = "
+                f"{float(np.abs(r['manifold'].dataset.e.isel(time=0, e_component=0))):.3f} "
+                f"> theta = {theta:g} rad), unsaturated, no disturbance: |S_i| <= {s_tol:g} "
+                f"from {reach(r['manifold']):.3f} s, |e_i| <= theta for good from "
+                f"{band(r['manifold']):.3f} s. On the Fig. 2 run e enters the band before S "
+                "reaches 0, so that run cannot test stage 2"
+            ),
+            late_band,
+            spread=True,
         ),
     ]
-    table = pd.DataFrame(
+
+
+def interaction_checks(values: Mapping[str, Any]) -> list[Check]:
+    """Sec. IV-B (Figs. 3-5) on run ``inter``; limits from its ``values``."""
+    on, off = float(values["tau_e_on"]), float(values["tau_e_off"])
+    limit = float(values["torque_limit"])
+    k6 = float(min(values["nsft-rbf.K6"]))
+    src3, src5 = "Sec. IV-B, Fig. 3", "Sec. IV-B, Fig. 5"
+    one = lambda f: lambda r: f(r["inter"])  # noqa: E731
+
+    def with_inter(f: Callable[[Run], Run]) -> Callable[[Runs], Runs]:
+        return lambda r: {**r, "inter": f(r["inter"])}
+
+    def unsettled_ref(run: Run) -> Run:  # q_r still 0.05 rad off q_d before the torque
+        ds = run.dataset
+        ref = ds.q_ref.values.copy()
+        m = ((ds.time >= on - 1.0) & (ds.time <= on)).values
+        ref[m] = ds.q_des.values[m] + 0.05
+        return perturb(run, q_ref=ref)
+
+    def ignores_torque(run: Run) -> Run:  # q_r keeps its deviation at tau_e_on while it acts
+        ds = run.dataset
+        ref, des = ds.q_ref.values.copy(), ds.q_des.values
+        m = ((ds.time >= on) & (ds.time <= off)).values
+        i = int(np.argmax(m))
+        ref[m] = des[m] + (ref[i] - des[i])
+        return perturb(run, q_ref=ref)
+
+    def stays_off(run: Run) -> Run:  # q_r keeps its deviation at tau_e_off to the end
+        ds = run.dataset
+        ref, des = ds.q_ref.values.copy(), ds.q_des.values
+        i = int(np.searchsorted(ds.time.values, off))
+        ref[i:] = des[i:] + (ref[min(i, len(ref) - 1)] - des[min(i, len(des) - 1)])
+        return perturb(run, q_ref=ref)
+
+    def sat_late(run: Run) -> Run:  # the commanded torque also exceeds the limit on 10-10.5 s
+        return _windowed(run, "u", 10.0, 10.5, lambda u: 1.2 * limit * np.sign(u + 1e-300))
+
+    def late_error(r: Run) -> float:
+        return _abs_max(r.dataset.e, 2.0, float(_t(r)[-1]))
+
+    def sat_note(r: Runs, x: float) -> str:
+        run = r["inter"]
+        sat, t = _saturated(run), _t(run)
+        dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+        later = t[sat & (t > (x if np.isfinite(x) else 0.0))]
+        again = f"; saturated again from {later[0]:.3f} s" if len(later) and np.isnan(x) else ""
+        return (
+            f"end of the saturation episode starting at t = 0 "
+            f"({'saturated' if sat[0] else 'not saturated'} at t = 0); commanded torque "
+            f"above the limit for {sat.sum() * dt:.3f} s in total{again}. "
+            "Read as: saturated from t = 0 for an initial episode, then within the limit"
+        )
+
+    def model_err(r: Runs) -> float:
+        return float(np.max(_model_errors(r["inter"])))
+
+    def model_note(r: Runs, x: float) -> str:
+        eg, em = _model_errors(r["inter"])
+        ds = r["inter"].dataset
+        _, G = _true_terms(r["inter"])
+        gh = ds.G_hat.isel(time=-1).values
+        return (
+            f"relative error over the last second: G_hat {eg:.2f}, M_hat {em:.2f} (C_hat is not "
+            f"logged); at the end G_hat = ({gh[0]:.3f}, {gh[1]:.3f}) vs G = ({G[-1, 0]:.2f}, "
+            f"{G[-1, 1]:.2f}) N m. 'Approximate' read as within 25 % (as 'about'). The networks "
+            "learn almost nothing: the leakage of eq. 28 (P eps = 30, 5.5, 1.25 1/s) pulls the "
+            "weights to 0 faster than S drives them, and the sliding terms tau0 + tau1 carry "
+            "gravity"
+        )
+
+    def biased_model(r: Runs) -> Runs:  # the networks settle at 10 % of the true terms
+        run = r["inter"]
+        M, G = _true_terms(run)
+        good = perturb(run, G_hat=G, M_hat=M)
+        return {**r, "inter": perturb(good, G_hat=0.1 * G, M_hat=0.1 * M)}
+
+    def d_over_k6(r: Runs) -> float:
+        return _ratio(k6, float(np.abs(r["inter"].dataset.d).max()))
+
+    return [
+        Check(
+            "Before the interaction the modified reference coincides with q_d",
+            src3,
+            one(_before),
+            at_most(1e-2, "coincides: within 0.01 rad over the second before tau_e"),
+            ("inter",),
+            "rad",
+            "q_r -> q_d",
+            f"max |q_r - q_d| over [{on - 1:g}, {on:g}] s",
+            with_inter(unsettled_ref),
+        ),
+        Check(
+            "The external torque makes q_r deviate from q_d",
+            src3,
+            lambda r: _ratio(_peak(r["inter"]), max(_before(r["inter"]), 1e-6)),
+            at_least(10.0, "a large change: peak during tau_e >= 10 x the deviation before"),
+            ("inter",),
+            "x",
+            "a large change",
+            lambda r, x: (
+                f"max |q_r - q_d| over [{on:g}, {off:g}] s {_peak(r['inter']):.4f} rad, "
+                f"before {_before(r['inter']):.2e} rad"
+            ),
+            with_inter(ignores_torque),
+        ),
+        Check(
+            "After the torque is withdrawn q_r returns to q_d",
+            src3,
+            lambda r: _ratio(_after_end(r["inter"]), _peak(r["inter"])),
+            at_most(0.1, "gradually coincides again: last second below 10 % of the peak"),
+            ("inter",),
+            "x peak",
+            "gradually coincides again",
+            lambda r, x: (
+                f"max |q_r - q_d| over the last second {_after_end(r['inter']):.2e} rad, "
+                f"peak {_peak(r['inter']):.4f} rad"
+            ),
+            with_inter(stays_off),
+        ),
+        Check(
+            "The arm quickly tracks the modified trajectory",
+            "Sec. IV-B, Fig. 4",
+            one(late_error),
+            at_most(0.05, "quickly tracks: |q_r - q| <= 0.05 rad after the first 2 s"),
+            ("inter",),
+            "rad",
+            "tracks quickly",
+            lambda r, x: (
+                "max |q_r - q| after 2 s; |e| enters 1e-2 rad at "
+                f"{float(settling_time(r['inter'].dataset.e, band=1e-2, norm=True, t_end=on)):.3f}"
+                " s"
+            ),
+            with_inter(lambda run: _windowed(run, "e", on, np.inf, lambda e: e + 0.07)),
+        ),
+        Check(
+            "The applied torque stays within the 50 N m input constraint",
+            src5,
+            lambda r: float(np.abs(r["inter"].dataset.u_applied).max()),
+            at_most(limit + 1e-9, "within the limit"),
+            ("inter",),
+            "N m",
+            limit,
+            "peak applied torque; the actuator block clips the commanded torque, so this "
+            "checks that block",
+            with_inter(lambda run: _windowed(run, "u_applied", 10.0, 10.5, lambda u: 1.2 * u + 60)),
+        ),
+        Check(
+            "The torque is limited to 50 N m at the beginning",
+            src5,
+            one(_initial_episode_end),
+            Rule(
+                lo=0.0,
+                lo_open=True,
+                hi=on,
+                words="saturated from t = 0, ends before tau_e, not again",
+            ),
+            ("inter",),
+            "s",
+            "saturated at the beginning",
+            sat_note,
+            with_inter(sat_late),
+        ),
+        Check(
+            "The RBF networks approximate M and G",
+            "Sec. III-B, IV-B (eq. 8-10, 28)",
+            model_err,
+            at_most(0.25, "approximated: relative error <= 25 %"),
+            ("inter",),
+            "",
+            "M, C, G approximated by RBFNN",
+            model_note,
+            biased_model,
+        ),
+        Check(
+            "The robust gain bounds the lumped disturbance, K6_i >= |E_i|",
+            "Sec. III-B (after eq. 27), used in eq. 31",
+            d_over_k6,
+            at_least(
+                1.0, "K6_i >= |E_i|; |d| stands in for |E| (approximation errors not measured)"
+            ),
+            ("inter",),
+            "x",
+            "K6_i >= |E_i|",
+            lambda r, x: (
+                f"min K6 = {k6:g} N m against max |d_i| = "
+                f"{float(np.abs(r['inter'].dataset.d).max()):.2f} N m: the proof's condition "
+                "fails at the paper's gains; the UUB term K5 S and tau0 absorb d instead"
+            ),
+            with_inter(lambda run: perturb(run, d=run.dataset.d.values + 1.0)),
+        ),
+    ]
+
+
+# ----------------------------------------------------------------------------- runs
+FIG2, FIG3_5 = "arm-admittance/fig2", "arm-admittance/fig3-5"
+_INF = float("inf")
+# every run the report reads: name -> (spec, directory under runs/)
+RUNS: dict[str, tuple[RunSpec, str]] = {
+    "nsft": (RunSpec(FIG2, "nsft"), "fig2/nsft"),
+    "tsm": (RunSpec(FIG2, "tsm"), "fig2/tsm"),
+    # Theorem 1 assumes no torque limit and no disturbance (fig2 has none)
+    "theorem": (RunSpec(FIG2, "nsft", {"torque_limit": _INF}), "fig2-unsaturated/nsft"),
+    "manifold": (
+        RunSpec(FIG2, "nsft", {"torque_limit": _INF, "start_on_manifold": True}),
+        "fig2-on-manifold/nsft",
+    ),
+    "inter": (RunSpec(FIG3_5, "nsft-rbf"), "fig3-5/nsft-rbf"),
+    # the paper does not say where q_r starts; its two remarks (q_r "gradually coincides"
+    # with q_d, the torque "limited to 50 N m at the beginning") pull in opposite
+    # directions, so the other choice is run and reported beside ours
+    "inter-desired": (
+        RunSpec(FIG3_5, "nsft-rbf", {"admittance_start": "desired"}),
+        "fig3-5-start-desired/nsft-rbf",
+    ),
+}
+TSMS = {"tsm": "TSM"}  # Fig. 2 baselines: run name -> label
+SPREAD_RUNS = ("nsft", "tsm", "theorem", "manifold")  # re-run over the claims distribution
+N_BASE = len(RUNS)
+N_RUNS = N_BASE + len(SPREAD_RUNS)  # the progress total with --claims-trials > 0 (default)
+
+
+def all_checks(values: Mapping[str, Mapping[str, Any]]) -> list[Check]:
+    """Every claim of the report, in its order; ``values`` are the runs' resolved keys."""
+    return (
+        fig2_checks(TSMS, float(values["nsft"]["t_final"]))
+        + theorem_checks(values["theorem"])
+        + interaction_checks(values["inter"])
+    )
+
+
+def settling_table(runs: Mapping[str, Run], labels: Mapping[str, str]) -> pd.DataFrame:
+    """Settling times of each Fig. 2 controller, per joint and on the norm, both bands."""
+    rows = []
+    for band in BANDS:
+        ns = _settle(runs["nsft"].dataset, band)
+        for sig in ns:
+            row: dict[str, Any] = {"band [rad]": band, "signal": sig, "NS settling [s]": ns[sig]}
+            for name, label in labels.items():
+                b = _settle(runs[name].dataset, band)[sig]
+                row[f"{label} settling [s]"] = b
+                row[f"{label} / NS"] = _ratio(b, ns[sig])
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int = 0) -> Summary:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = runs or RunProvider("arm-admittance")
+    if claims_trials <= 0:
+        runs.progress.total = N_BASE
+    rdir = out / "runs"
+    got = {
+        name: runs.run(spec.scenario, spec.controller, dict(spec.overrides), rdir / sub)
+        for name, (spec, sub) in RUNS.items()
+    }
+    inter, alt = got["inter"], got["inter-desired"]
+    ds = inter.dataset
+    checks = all_checks({k: r.values for k, r in got.items()})
+    claims = [c.decide(got) for c in checks]
+    if claims_trials > 0:
+        specs = {n: RUNS[n][0] for n in SPREAD_RUNS}
+        claims = decide_over(checks, claims, specs, claims_trials, rdir / "claims", runs=runs)
+
+    runs.stage("writing", "figures and tables")
+    fig2_names = {"nsft": "NS (fixed-time)", **TSMS}
+    figs = {
+        "fig2.png": figure2({k: got[k].dataset for k in fig2_names}, out / "fig2.png"),
+        "fig3.png": figure3(ds, out / "fig3.png"),
+        "fig4.png": figure4(ds, out / "fig4.png"),
+        "fig5.png": figure5(ds, float(inter.values["torque_limit"]), out / "fig5.png"),
+    }
+    settle_table = settling_table(got, TSMS)
+    inter_checks = interaction_checks(inter.values)
+    c3 = [c.decide({"inter": inter}) for c in inter_checks]
+    c3_alt = [c.decide({"inter": alt}) for c in interaction_checks(alt.values)]
+    inter_table = pd.DataFrame(
+        {
+            "quantity": [f"{c.claim} [{c.unit}]" if c.unit else c.claim for c in c3],
+            "q_r(0) = q(0) (default)": [c.ours for c in c3],
+            "q_r(0) = q_d(0)": [c.ours for c in c3_alt],
+        }
+    )
+    yes = {True: "yes", False: "NO", None: "n/a"}
+    sensitivity = pd.DataFrame(
+        {
+            "claim": [c.claim for c in c3],
+            "q_r(0) = q(0) (default)": [yes[c.holds] for c in c3],
+            "q_r(0) = q_d(0)": [yes[c.holds] for c in c3_alt],
+        }
+    )
+    thm = got["theorem"]
+    lmin, lmax = inertia_bounds(thm.values)
+    thm_claims = claims[len(fig2_checks(TSMS, 1.0)) :][:3]
+    thm_table = pd.DataFrame(
         {
             "quantity": [
                 "reaching time of S [s]",
                 "T1 printed, lambda_min(M) [s]",
                 "T1 with lambda_max(M) [s]",
-                "time to |e_i| <= theta [s]",
+                "from S(0) = 0: time to |e_i| <= theta [s]",
                 "T2 [s]",
+                "lambda_min(M), lambda_max(M) over q2 [kg m^2]",
             ],
-            "value": [t_reach, t1_printed, t1_max, t_band, t2],
+            "value": [
+                thm_claims[0].ours,
+                thm_claims[0].published,
+                thm_claims[1].published,
+                thm_claims[2].ours,
+                thm_claims[2].published,
+                f"{lmin:.4f}, {lmax:.4f}",
+            ],
         }
     )
-    return claims, table
-
-
-N_RUNS = 5  # runs per reproduction (the progress total)
-
-
-def reproduce(out_dir: Path, runs: Runs | None = None, claims_trials: int = 0) -> Summary:
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    runs = runs or Runs("arm-admittance")
-    rdir = out / "runs"
-    fig2_runs = {
-        c: runs.run("arm-admittance/fig2", c, {}, rdir / "fig2" / c) for c in ("nsft", "tsm")
-    }
-    theorem = runs.run(
-        "arm-admittance/fig2",
-        "nsft",
-        {"torque_limit": float("inf")},
-        rdir / "fig2-unsaturated" / "nsft",
-    )
-    inter = runs.run("arm-admittance/fig3-5", "nsft-rbf", {}, rdir / "fig3-5" / "nsft-rbf")
-    ds = inter.dataset
-    # the paper does not say where q_r starts; its two remarks (q_r "gradually coincides"
-    # with q_d, the torque "limited to 50 N m at the beginning") pull in opposite
-    # directions, so the other choice is run and reported beside ours
-    alt = runs.run(
-        "arm-admittance/fig3-5",
-        "nsft-rbf",
-        {"admittance_start": "desired"},
-        rdir / "fig3-5-start-desired" / "nsft-rbf",
-    )
-    runs.stage("writing", "figures and tables")
-    figs = {
-        "fig2.png": figure2({k: r.dataset for k, r in fig2_runs.items()}, out / "fig2.png"),
-        "fig3.png": figure3(ds, out / "fig3.png"),
-        "fig4.png": figure4(ds, out / "fig4.png"),
-        "fig5.png": figure5(ds, float(inter.values["torque_limit"]), out / "fig5.png"),
-    }
-    c2, settle_table = fig2_claims(fig2_runs)
-    c3, inter_table = interaction_claims(ds, inter.values)
-    c3_alt, alt_table = interaction_claims(alt.dataset, alt.values)
-    inter_table = inter_table.rename(columns={"value": "q_r(0) = q(0) (default)"})
-    inter_table["q_r(0) = q_d(0)"] = alt_table["value"]
-    sensitivity = pd.DataFrame(
-        {
-            "claim": [c.claim for c in c3],
-            "q_r(0) = q(0) (default)": [{True: "yes", False: "NO"}[bool(c.holds)] for c in c3],
-            "q_r(0) = q_d(0)": [{True: "yes", False: "NO"}[bool(c.holds)] for c in c3_alt],
-        }
-    )
-    c_thm, thm_table = theorem_claims(theorem)
-    claims = c2 + c_thm + c3
     claims_frame(claims).to_csv(out / "claims.csv", index=False)
     settle_table.to_csv(out / "fig2_settling.csv", index=False)
     inter_table.to_csv(out / "fig3-5_numbers.csv", index=False)
@@ -390,10 +805,19 @@ def reproduce(out_dir: Path, runs: Runs | None = None, claims_trials: int = 0) -
     doc.text(
         f"Paper: {PAPER}. Scenarios arm-admittance/fig2 (controllers nsft, tsm) and "
         "arm-admittance/fig3-5 (controller nsft-rbf). The paper prints no numbers for "
-        "its simulations: each claim is stated in its words and decided by ours. "
-        "Gap-filling choices: docs/assumptions.md."
+        "its simulations: each claim is stated in its words, read as the rule its row gives, "
+        "and decided by our measurement. Gap-filling choices: docs/assumptions.md."
     )
     doc.heading("Claims")
+    if claims_trials > 0:
+        doc.text(
+            f"Claims about the method or comparing controllers are also decided on "
+            f"{claims_trials} trials drawn around the paper's setting (Fig. 2: q(0) and q_r "
+            "shifted per joint, uniform within +-0.5 rad and +-0.1 rad; docs/assumptions.md, "
+            "'Claims distribution'), with the 95 % Wilson interval. A claim FLAGGED holds at "
+            "the paper's setting but in under half of those trials: the paper's single run "
+            "does not carry it as a general statement."
+        )
     doc.table(claims_frame(claims))
     doc.heading("Fig. 2: comparison study")
     doc.image("fig2.png", "Fig. 2: angle tracking errors, NS fixed-time vs TSM")
@@ -401,7 +825,10 @@ def reproduce(out_dir: Path, runs: Runs | None = None, claims_trials: int = 0) -
     doc.heading("Theorem 1 on the comparison study")
     doc.text(
         "The controller without the torque limit (the theorem assumes none) and with the "
-        "true model: the measured reaching and sliding times against the paper's bounds."
+        "true model: the measured reaching and sliding times against the paper's bounds. "
+        "Stage 1 from the Fig. 2 initial state; stage 2 from the same angles with q'(0) "
+        "chosen on S = 0 (eq. 20), since on the Fig. 2 run e enters |e_i| <= theta before S "
+        "reaches the manifold. lambda(M) is computed from the model in use."
     )
     doc.table(thm_table)
     doc.heading("Figs. 3-5: interaction study")
@@ -425,11 +852,16 @@ def reproduce(out_dir: Path, runs: Runs | None = None, claims_trials: int = 0) -
     doc.table(sensitivity)
     doc.heading("Runs")
     doc.bullets(
-        [
-            f"{k}: {r.out_dir} ({r.wall_time_s:.2f} s wall incl. compile)"
-            for k, r in {**fig2_runs, "nsft-rbf": inter}.items()
-        ]
+        [f"{k}: {r.out_dir} ({r.wall_time_s:.2f} s wall incl. compile)" for k, r in got.items()]
+        + (
+            [
+                f"claims distribution: {rdir / 'claims'} ({claims_trials} trials of "
+                f"{', '.join(SPREAD_RUNS)})"
+            ]
+            if claims_trials > 0
+            else []
+        )
     )
     doc.write(out)
     assert all(p.exists() for p in figs.values())
-    return Summary(PAPER, claims, out)
+    return Summary(PAPER, claims, out, claims_trials)

@@ -23,6 +23,7 @@ from fixedtime.analysis.metrics import metrics_table
 from fixedtime.controllers.arm_nsft import ArmNSFT, NSFTGains, TrueArmModel
 from fixedtime.controllers.arm_tsm import ArmTSM, TSMGains
 from fixedtime.controllers.passive import Passive
+from fixedtime.controllers.switching_manifold import manifold_offset
 from fixedtime.disturbances.arm import (
     NO_DISTURBANCE,
     PAPER_DISTURBANCE,
@@ -46,6 +47,7 @@ from fixedtime.scenarios.registry import (
 )
 from fixedtime.scenarios.schema import (
     Spec,
+    boolean,
     choice,
     nonnegative,
     odd,
@@ -246,8 +248,44 @@ def _metrics(ds: Any, v: Mapping[str, Any]) -> Any:
     return metrics_table(ds, error="e", control=["u", "u_applied"], band=band)
 
 
-def _x0(v: Mapping[str, Any]) -> np.ndarray:
-    return np.concatenate([np.asarray(v["q0"], float), np.asarray(v["qdot0"], float)])
+def _x0(v: Mapping[str, Any], controller: str = "") -> np.ndarray:
+    q0 = np.asarray(v["q0"], float)
+    return np.concatenate([q0, _qdot0(v, controller, q0)])
+
+
+_MANIFOLD_KEYS = ("theta", "rho", "alpha", "K1", "K2")
+
+
+def _qdot0(v: Mapping[str, Any], controller: str, q0: np.ndarray) -> np.ndarray:
+    """``qdot0``, or with ``start_on_manifold`` the rate that puts the NSFT's S(0) = 0:
+    with a constant q_r, e' = -q', so S = e' + K1 H(e) + K2 Sgn^alpha(e) = 0 (eq. 20) gives
+    q'(0) = K1 H(e0) + K2 Sgn^alpha(e0), e0 = q_r - q0 (for Theorem 1, stage 2)."""
+    if not v.get("start_on_manifold", False):
+        return np.asarray(v["qdot0"], float)
+    keys = [f"{controller}.{k}" for k in _MANIFOLD_KEYS]
+    if not all(k in v for k in keys):
+        raise ValueError(
+            f"start_on_manifold needs the NSFT manifold (controller nsft or nsft-rbf), "
+            f"got controller {controller!r}"
+        )
+    e0 = np.asarray(v["q_r"], float) - q0
+    gains = {k: v[f"{controller}.{k}"] for k in _MANIFOLD_KEYS}
+    return np.asarray(manifold_offset(e0, **gains), float)
+
+
+# The claims distribution of Fig. 2 (ours; docs/assumptions.md, "Claims distribution"):
+# the paper's initial angles and set-point, each joint shifted by an independent uniform
+# draw of these half-widths; velocities, model, disturbance and time grid unchanged.
+SPREAD_Q0_HALF_WIDTH = 0.5  # rad, q(0) = paper's q(0) + U(-0.5, 0.5) per joint
+SPREAD_QR_HALF_WIDTH = 0.1  # rad, q_r = paper's q_r + U(-0.1, 0.1) per joint
+
+
+def _spread_fig2(v: Mapping[str, Any], rng: np.random.Generator) -> dict[str, Any]:
+    """Claims distribution around Sec. IV-A's setting: q(0) and q_r shifted uniformly
+    (:data:`SPREAD_Q0_HALF_WIDTH`, :data:`SPREAD_QR_HALF_WIDTH`)."""
+    q0 = np.asarray(v["q0"], float) + rng.uniform(-1, 1, 2) * SPREAD_Q0_HALF_WIDTH
+    qr = np.asarray(v["q_r"], float) + rng.uniform(-1, 1, 2) * SPREAD_QR_HALF_WIDTH
+    return {"q0": tuple(float(x) for x in q0), "q_r": tuple(float(x) for x in qr)}
 
 
 def _build_fig2(v: Mapping[str, Any], controller: Any, name: str) -> Experiment:
@@ -259,7 +297,7 @@ def _build_fig2(v: Mapping[str, Any], controller: Any, name: str) -> Experiment:
         actuator=Actuator(limit=float(v["torque_limit"])),
         error=joint_error,
     )
-    return Experiment(loop, _x0(v), sim_config(v))
+    return Experiment(loop, _x0(v, name), sim_config(v))
 
 
 def _build_fig3_5(v: Mapping[str, Any], controller: Any, name: str) -> Experiment:
@@ -298,6 +336,13 @@ FIG2 = register_scenario(
             "q0": Param((1.1, 1.5), "rad", "Sec. IV-A"),
             "qdot0": Param((0.0, 0.0), "rad/s", "Sec. IV-A"),
             "q_r": Param((0.6, 1.7), "rad", "Sec. IV-A", "constant desired joint angles"),
+            "start_on_manifold": Param(
+                False,
+                "",
+                "our choice (Theorem 1, stage 2 test)",
+                "ignore qdot0 and start on the NSFT's S = 0 (eq. 20)",
+                boolean(),
+            ),
         },
         paper_controllers=("nsft", "tsm"),
         default_controller="nsft",
@@ -305,6 +350,7 @@ FIG2 = register_scenario(
         context=_context,
         metrics=_metrics,
         sample=_sample,
+        spread=_spread_fig2,
     )
 )
 FIG3_5 = register_scenario(
