@@ -344,3 +344,18 @@ def test_unit_algebra() -> None:
     assert M._unit("m/s", 2, 1) == "m^2 s^-1"
     assert M._unit("1", 1, 2) == "s^2"
     assert M._unit(None, 1, 1) is None
+
+
+def test_chattering_metrics_closed_form() -> None:
+    """sin(2 pi f t) changes sign 2 f times a second; clip(2 sin, -1, 1) sits at its limit
+    two thirds of the time (|sin| >= 1/2); a DataArray call keeps the other dims."""
+    t = np.linspace(0.0, 2.0, 20001)
+    u = np.sin(2 * np.pi * 5.0 * t + 0.1)
+    assert M.sign_changes_per_second(u, t) == pytest.approx(10.0)
+    sat = np.clip(2 * u, -1.0, 1.0)
+    assert M.fraction_at_limit(sat, 1.0, t) == pytest.approx(2 / 3, abs=1e-3)
+    both = np.c_[sat, 0.5 * sat]
+    np.testing.assert_allclose(M.fraction_at_limit(both, [1.0, 0.5], t), [2 / 3] * 2, atol=1e-3)
+    assert M.fraction_at_limit(both, [1.0, 1.0], t)[1] == 0.0
+    da = xr.DataArray(np.stack([u, -u]), dims=("trial", "time"), coords={"time": t})
+    np.testing.assert_allclose(M.sign_changes_per_second(da).values, [10.0, 10.0])

@@ -49,6 +49,8 @@ __all__ = [
     "overshoot",
     "peak_abs",
     "total_variation",
+    "fraction_at_limit",
+    "sign_changes_per_second",
     "component_dim",
     "metrics_table",
 ]
@@ -367,6 +369,42 @@ def total_variation(
     return _apply(
         lambda tw, v: np.sum(np.abs(np.diff(v, axis=0)), axis=0), u, t, dim, t_start, t_end
     )
+
+
+def fraction_at_limit(
+    u: Signal,
+    limit: ArrayLike,
+    t: ArrayLike | None = None,
+    *,
+    rtol: float = 1e-6,
+    t_start: float | None = None,
+    t_end: float | None = None,
+    dim: str = "time",
+) -> Result:
+    """Fraction of the samples with |u| >= limit (1 - rtol), per component (``limit``
+    broadcasts over the last axis): the time an actuator spends saturated, on a uniform
+    grid."""
+    lim = np.asarray(limit, dtype=float) * (1.0 - rtol)
+    return _apply(lambda tw, v: np.mean(np.abs(v) >= lim, axis=0), u, t, dim, t_start, t_end)
+
+
+def sign_changes_per_second(
+    u: Signal,
+    t: ArrayLike | None = None,
+    *,
+    t_start: float | None = None,
+    t_end: float | None = None,
+    dim: str = "time",
+) -> Result:
+    """Sign changes of u per second, per component (zero samples skipped): a chattering
+    rate (sin(2 pi f t) gives 2 f)."""
+
+    def kernel(tw: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+        s = np.sign(v).reshape(v.shape[0], -1)
+        n = [np.count_nonzero(np.diff(c[c != 0])) for c in s.T]
+        return np.asarray(n, dtype=float).reshape(v.shape[1:]) / (tw[-1] - tw[0])
+
+    return _apply(kernel, u, t, dim, t_start, t_end)
 
 
 # --------------------------------------------------------------------------------- units
