@@ -206,7 +206,9 @@ def test_arm_lemma1_practical_band():
         (ft.SmObserver, {"T_d": 0.0}, "T_d must be > 0|Theorem 2 eq. (22)"),
         (ft.ArmLemma1, {"gamma2": 1.0}, "Lemma 1 eq. (12)"),
         (ft.ArmT1, {"eig": "mid"}, 'eig must be "min" or "max"'),
-        (ft.ArmT1, {"lambda_min_M": 9.0}, "lambda_min_M must be <= lambda_max_M"),
+        (ft.ArmT1, {"L3": 2.0}, "L1 L2 must exceed L3^2|eq. (1)"),
+        (ft.SmSliding, {"n": 0}, "n must be a positive integer"),
+        (ft.SmReaching, {"n": 2.5}, "n must be a positive integer"),
         (ft.ArmT2, {"theta": 0.5}, "theta must lie in (0, 0.367879)"),
         (ft.UvmsLemma1, {"r": 3}, "p < q < r"),
         (ft.QuadrotorLemma1, {"q": 0.9}, "q k must be > 1"),
@@ -229,3 +231,118 @@ def test_pytree_roundtrip_and_jit():
     np.testing.assert_allclose(f(s, XS), s.rhs(XS), rtol=1e-15)
     g = jax.grad(lambda x: ft.SmObserver().rhs(x))
     assert np.isfinite(float(g(0.0)))
+
+
+# --------------------------------------------------------------------------- n-dim forms
+def _vectors(n=7, seed=1):
+    """Random directions and all-equal / axis ones, magnitudes 1e-3 .. 1e3 (both sides of 1)."""
+    rng = np.random.default_rng(seed)
+    D = np.vstack([np.ones(n), np.eye(n)[0], rng.standard_normal((30, n))])
+    D /= np.linalg.norm(D, axis=1, keepdims=True)
+    mags = np.logspace(-3, 3, 12)  # avoids ||x|| = 1, where sgn(0) mixes the exponents
+    return (mags[None, :, None] * D[:, None, :]).reshape(-1, n)
+
+
+def test_vector_fields_are_the_controller_law():
+    """SmSliding/SmReaching.field are the laws of space_dobftsmc (exponents on the norm)."""
+    from fixedtime.controllers.space_dobftsmc import (
+        ReachingGains,
+        SurfaceGains,
+        reaching_law,
+        s_bar,
+    )
+
+    X = _vectors()
+    sl, re = ft.SmSliding(n=7), ft.SmReaching(n=7)
+    want_sl = np.stack([-np.asarray(s_bar(SurfaceGains(), x, 0 * x)) for x in X])
+    want_re = np.stack([-np.asarray(reaching_law(ReachingGains(), x)) for x in X])
+    np.testing.assert_allclose(np.asarray(sl.field(X)), want_sl, rtol=1e-13, atol=1e-300)
+    np.testing.assert_allclose(np.asarray(re.field(X)), want_re, rtol=1e-13, atol=1e-300)
+    # n = 1: the vector field is the scalar one
+    x = np.concatenate([-np.logspace(-3, 3, 9), np.logspace(-3, 3, 9)])
+    for cls in (ft.SmSliding, ft.SmReaching):
+        s1 = cls()
+        np.testing.assert_allclose(s1.field(x[:, None])[:, 0], s1.rhs(x), rtol=1e-14)
+    # with |e_i| < 1 < ||e||, the law uses the far exponent 1 + 2 m1/n1 on every joint
+    e = np.full(7, 0.5)
+    far = -sl.field(e) / np.asarray(ft.gain_n(np.linalg.norm(e), 0.5, 0.5, 1.0))
+    np.testing.assert_allclose(far, (0.8 + 0.6) * 0.5 ** (1 + 18 / 7), rtol=1e-13)
+
+
+@pytest.mark.parametrize("cls", [ft.SmSliding, ft.SmReaching])
+def test_corrected_bound_proof_step_holds_and_printed_step_fails(cls):
+    """The step from eq. (43)/(40) to the bound: along the 7-joint field,
+    d||x||/dt <= -g(||x||) with g the comparison rate. With Lemma 1's n^{-m/n} on
+    ||x|| > 1 it holds at every sampled vector; without it (as printed) it fails for
+    all-equal vectors outside the unit ball. Also corrected = printed for n = 1."""
+    s = cls(n=7)
+    g1, g2 = (s.k_a, s.k_b) if cls is ft.SmSliding else (s.gamma1, s.gamma2)
+    m, nn, p, q = (s.m1, s.n1, s.p1, s.q1) if cls is ft.SmSliding else (s.m2, s.n2, s.p2, s.q2)
+    X = _vectors()
+    r = np.linalg.norm(X, axis=1)
+    rdot = np.sum(X * np.asarray(s.field(X)), axis=1) / r
+    outer = (g1 + g2) * r ** (1 + 2 * m / nn)
+    inner = g1 * r ** (2 * p / q - 1) + g2 * r ** (4 * p / q - 3)
+    corrected = np.where(r > 1, 7 ** (-m / nn) * outer, inner)
+    printed = np.where(r > 1, outer, inner)
+    assert np.all(rdot <= -corrected * (1 - 1e-12))
+    eq = np.all(np.isclose(X, X[:, :1]), axis=1) & (r > 1)
+    assert eq.sum() >= 6 and np.all(rdot[eq] > -printed[eq])
+    # the integral of the comparison rate is corrected_bound (N = 1, gamma3 = 0)
+    tail = integrate.quad(
+        lambda x: 1 / (7 ** (-m / nn) * (g1 + g2) * x ** (1 + 2 * m / nn)), 1, np.inf
+    )
+    head = integrate.quad(
+        lambda x: 1 / (g1 * x ** (2 * p / q - 1) + g2 * x ** (4 * p / q - 3)), 0, 1
+    )
+    assert s.corrected_bound() == pytest.approx(tail[0] + head[0], rel=1e-8)
+    one = cls()
+    want = one.bound() if cls is ft.SmSliding else one.bound_derived()
+    assert one.corrected_bound() == pytest.approx(want, rel=1e-14)
+    assert s.corrected_bound() > 2 * s.bound()
+
+
+def test_invariant_ray_is_the_radial_motion():
+    s = ft.SmSliding(n=7)
+    for k in (1, 3, 7):
+        ray = ft.InvariantRay(system=s, k=k)
+        d = np.asarray(ray.direction())
+        assert np.count_nonzero(d) == k and np.linalg.norm(d) == pytest.approx(1.0)
+        r = np.logspace(-3, 3, 7)
+        f = np.asarray(s.field(r[:, None] * d))
+        np.testing.assert_allclose(f, np.asarray(ray.rhs(r))[:, None] * d, rtol=1e-13)
+
+
+# --------------------------------------------------------------------------- arm T1 lambdas
+def _eig_grid(L1, L2, L3, n=20001):
+    from fixedtime.plants.arm2 import ArmParams, mass_matrix
+
+    q2 = np.linspace(0.0, 2 * np.pi, n)
+    q = np.stack([np.zeros_like(q2), q2], -1)
+    M = np.asarray(mass_matrix(ArmParams(L=(L1, L2, L3, 3.04, 0.87)), q))
+    w = np.linalg.eigvalsh(M)
+    return w[:, 0].min(), w[:, 1].max()
+
+
+@pytest.mark.parametrize(
+    "L", [(2.9, 0.76, 0.87), (2.9 * 1.7, 0.76 * 1.7, 0.87 * 1.7), (1.0, 3.0, 1.5), (0.3, 0.2, 0.2)]
+)
+def test_arm_T1_lambdas_from_the_model_in_use(L):
+    """lambda_min/max of M(q) follow L (closed form at q2 = 0, pi) and equal numpy's
+    eigvalsh of the plant's own mass_matrix over a dense q2 grid."""
+    a = ft.ArmT1(L1=L[0], L2=L[1], L3=L[2])
+    lo, hi = _eig_grid(*L)
+    assert float(a.lambda_min_M) == pytest.approx(lo, rel=1e-9)
+    assert float(a.lambda_max_M) == pytest.approx(hi, rel=1e-9)
+    b = ft.ArmT1.from_lumped((*L, 3.04, 0.87), eig="max")
+    assert b.bound() == pytest.approx(ft.ArmT1(L1=L[0], L2=L[1], L3=L[2], eig="max").bound())
+
+
+def test_arm_T1_lambdas_scale_with_L():
+    base = ft.ArmT1()
+    assert float(base.lambda_min_M) == pytest.approx(0.24463, abs=1e-5)
+    assert float(base.lambda_max_M) == pytest.approx(5.91537, abs=1e-5)
+    big = ft.ArmT1(L1=2 * 2.9, L2=2 * 0.76, L3=2 * 0.87)
+    assert float(big.lambda_min_M) == pytest.approx(2 * float(base.lambda_min_M), rel=1e-12)
+    assert float(big.lambda_max_M) == pytest.approx(2 * float(base.lambda_max_M), rel=1e-12)
+    assert big.bound() != pytest.approx(base.bound(), rel=1e-3)

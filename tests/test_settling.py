@@ -14,6 +14,7 @@ import fixedtime  # noqa: F401  (float64)
 from fixedtime.analysis import settling as st
 from fixedtime.cli_bound import register
 from fixedtime.core import fixed_time as ft
+from fixedtime.core.pytree import pytree_dataclass
 
 X0 = np.logspace(-6, 6, 13)
 AGREE_RTOL = 1e-8  # simulation (dtau = 1e-2) vs quadrature; measured ~1e-10
@@ -59,7 +60,15 @@ def test_measured_below_bound_and_methods_agree(case):
 
 def test_verify_bound_shape_is_json():
     res = st.verify_bound(ft.SmTheorem1(), X0)
-    assert set(res) == {"bound", "settling_times", "max_settling_time", "holds"}
+    assert set(res) == {
+        "bound",
+        "printed_bound",
+        "settling_times",
+        "max_settling_time",
+        "holds",
+        "label",
+    }
+    assert res["label"] == "bound" and res["printed_bound"] == res["bound"]
     assert json.loads(json.dumps(res)) == res
     assert res["holds"] is True and len(res["settling_times"]) == X0.size
     assert res["max_settling_time"] == max(t for _, t in res["settling_times"])
@@ -153,7 +162,8 @@ def test_cli_json(app, tmp_path):
     )
     assert r.exit_code == 0, r.output
     res = json.loads(r.stdout)
-    assert set(res) == {"bound", "settling_times", "max_settling_time", "holds"}
+    assert {"bound", "settling_times", "max_settling_time", "holds", "label"} <= set(res)
+    assert res["corrected_bound"] == pytest.approx(res["bound"])  # n = 1: the same
     assert len(res["settling_times"]) == 4 and res["holds"] is True
     assert res["bound"] == pytest.approx(ft.SmSliding(k_a=1.5).bound())
     assert (tmp_path / "sm-sliding.png").exists()
@@ -186,3 +196,78 @@ def test_cli_refusals(app, args, needle, monkeypatch):
     assert r.exit_code != 0
     assert needle in r.output
     assert math.isfinite(r.exit_code)
+
+
+# --------------------------------------------------------------------------- n-dim systems
+SLOW_N = {"ss_m": 1e-9, "gamma3": 0.0}  # reaching with N -> 1, gamma3 = 0: what T_r assumes
+
+
+def test_label_rule_can_fail():
+    """A deliberately wrong bound (half of eq. 12) is labelled "not a bound (as printed)"."""
+
+    @pytree_dataclass
+    class Wrong(ft.SmTheorem1):
+        def bound(self) -> float:
+            return 0.5 * super().bound()
+
+    res = st.verify_bound(Wrong(), X0, method="quadrature")
+    assert res["holds"] is False and res["label"] == "not a bound (as printed)"
+    assert st.verify_bound(ft.SmTheorem1(), X0, method="quadrature")["label"] == "bound"
+
+
+@pytest.mark.parametrize(
+    ("system", "k"),
+    [(ft.SmSliding(n=7), 1), (ft.SmSliding(n=7), 7), (ft.SmReaching(n=7, **SLOW_N), 7)],
+)
+def test_vector_simulation_matches_ray_quadrature(system, k):
+    """On an invariant ray the n-dim simulation equals the exact radial quadrature."""
+    ray = ft.InvariantRay(system=system, k=k)
+    r0 = np.array([0.3, 0.9, 1.5, 40.0, 1e5])
+    X = r0[:, None] * np.asarray(ray.direction())
+    sim = st.settling_time_simulated_vec(system, X)
+    quad = st.settling_time_quadrature(ray, r0, level=st.stop_level(system))
+    np.testing.assert_allclose(sim, quad, rtol=1e-8)
+
+
+@pytest.mark.parametrize(
+    "system", [ft.SmSliding(n=7), ft.SmReaching(n=7, **SLOW_N)], ids=["sliding", "reaching"]
+)
+def test_printed_one_joint_bound_fails_on_7_joints_corrected_holds(system):
+    """From 0.5 rad on every joint (||e|| = 1.32) the 7-joint sliding motion takes longer
+    than eq. (44); over 40 directions (all equal, axis, 38 random) x 5 decades the
+    corrected bound holds and the label says the printed one is not a bound."""
+    rng = np.random.default_rng(7)
+    D = np.vstack([st.default_directions(7), rng.standard_normal((30, 7))])
+    res = st.verify_bound(system, st.initial_vectors(7, np.logspace(-2, 6, 5), D))
+    assert res["label"] == "not a bound (as printed)" and res["holds"] is False
+    assert res["corrected_holds"] is True
+    assert res["printed_bound"] < res["max_settling_time"] <= res["corrected_bound"]
+    assert json.loads(json.dumps(res)) == res and res["dim"] == 7
+    T = st.settling_time_simulated_vec(system, np.full((1, 7), 0.5))[0]
+    assert T > system.bound() if isinstance(system, ft.SmSliding) else T > 0
+
+
+def test_reaching_printed_holds_at_table2_gains_only_through_N_and_gamma3():
+    """At Table 2's N(s) (up to 1.5x) and gamma3 = 0.4 the 7-joint reaching stays under the
+    printed T_r; the proof uses neither, and without them the printed value fails."""
+    X = st.initial_vectors(7, [1e3], st.default_directions(7, n_random=4))
+    fast = st.verify_bound(ft.SmReaching(n=7), X)
+    assert fast["label"] == "bound"
+    slow = st.verify_bound(ft.SmReaching(n=7, **SLOW_N), X)
+    assert slow["label"] == "not a bound (as printed)" and slow["corrected_holds"]
+
+
+def test_cli_n_dim_says_not_a_bound(app, tmp_path):
+    r = CliRunner().invoke(
+        app, ["bound", "sm-sliding", "--set", "n=7", "--points", "2", "--out", str(tmp_path)]
+    )
+    assert r.exit_code == 0, r.output
+    assert "[not a bound (as printed)]" in r.stdout
+    assert "corrected bound: 5.32696 s (holds)" in r.stdout
+    r = CliRunner().invoke(
+        app,
+        ["bound", "sm-sliding", "--set", "n=7", "--json", "--points", "2", "--out", str(tmp_path)],
+    )
+    res = json.loads(r.stdout)
+    assert res["label"] == "not a bound (as printed)" and res["corrected_holds"] is True
+    assert len(res["initial_states"]) == 2 * 10 and len(res["initial_states"][0]) == 7

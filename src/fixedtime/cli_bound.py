@@ -2,11 +2,16 @@
 
     fixedtime bound --list
     fixedtime bound NAME [--set KEY=VALUE ...] [--json] [--out DIR] [--points N]
+    fixedtime bound sm-sliding --set n=7      # the 7-joint law (norm-switched exponents)
 
 Names, keys and values are checked before any computation: an unknown name or key is
 refused with the valid choices, a value that breaks the paper's rule with that rule.
 The PNG (settling time vs |x0|, bound as a line) is written to ``DIR/NAME.png``;
 ``--json`` prints only the JSON object of :func:`fixedtime.analysis.settling.verify_bound`.
+A printed bound that a measured settling time exceeds is labelled "not a bound (as
+printed)", with the corrected bound beside it where the system has one. Systems with a
+dimension key (``n`` of sm-sliding, sm-reaching) are simulated as n-dim vector fields from
+``--points`` magnitudes times the directions of ``default_directions``.
 """
 
 from __future__ import annotations
@@ -78,11 +83,15 @@ def bound(
     typer.echo(f"{name}  ({cls.paper}, {cls.equation})")
     typer.echo(f"  parameters: {system.params()}")
     typer.echo(f"  target level: {float(system.target):.6g}")
-    typer.echo(f"  bound: {result['bound']:.6g} s")
-    typer.echo(
-        f"  max measured settling time: {result['max_settling_time']:.6g} s "
-        f"over {points} x0 in [1e-6, 1e6]"
-    )
+    typer.echo(f"  bound: {result['bound']:.6g} s  [{result['label']}]")
+    if "corrected_bound" in result:
+        ok = "holds" if result["corrected_holds"] else "VIOLATED"
+        typer.echo(f"  corrected bound: {result['corrected_bound']:.6g} s ({ok})")
+    where = f"{points} x0 in [1e-6, 1e6]"
+    if system.dim > 1:
+        n_dirs = len(result["settling_times"]) // points
+        where = f"{points} magnitudes in [1e-6, 1e6] x {n_dirs} directions in R^{system.dim}"
+    typer.echo(f"  max measured settling time: {result['max_settling_time']:.6g} s over {where}")
     typer.echo(
         f"  ratio max/bound: {result['max_settling_time'] / result['bound']:.4f}  -> {verdict}"
     )

@@ -235,36 +235,190 @@ def settling_time_simulated(
     return np.asarray(carry[1], dtype=float)
 
 
+# --------------------------------------------------------------------------- n-dim simulation
+def _vec_rescaled_field(system: Any, switch: Any):
+    """(x, t) -> (f, 1) r / (r + |f|), r = ||x||, with the norm switch held at ``switch``
+    (the n-dim analogue of :func:`_rescaled_field`; |d ln r / dtau| <= 1, dt/dtau <= 1)."""
+
+    def field(tau: Any, y: Any) -> Any:
+        x, _ = y
+        f = system.field(x, switch)
+        r = jnp.sqrt(jnp.sum(x * x))
+        q = jnp.sqrt(jnp.sum(f * f)) / r
+        small = q < 1.0
+        q_safe = jnp.where(small, 1.0, q)
+        dt = jnp.where(small, 1.0 / (1.0 + q), (1.0 / q_safe) / (1.0 + 1.0 / q_safe))
+        return (f * dt, dt)
+
+    return field
+
+
+def _vec_henon(system: Any, switch: Any, x: Any, t: Any, level: Any) -> Any:
+    """(x, t) where ||x|| = level: one RK4 step in u = ln ||x||, d(x, t)/du = (f, 1) r^2/(x.f)."""
+
+    def ddu(u: Any, y: Any) -> Any:
+        xx, _ = y
+        f = system.field(xx, switch)
+        g = jnp.sum(xx * xx) / jnp.sum(xx * f)
+        return (f * g, g)
+
+    u0 = 0.5 * jnp.log(jnp.sum(x * x))
+    return rk4_step(ddu, u0, (x, t), jnp.log(level) - u0)
+
+
+@functools.partial(jax.jit, static_argnames=("n_steps",))
+def _run_vec_chunk(
+    system: Any, carry: Any, switch: Any, level: Any, dtau: Any, n_steps: int
+) -> Any:
+    """``n_steps`` RK4 steps in tau of the n-dim field (switch fixed), vmapped over
+    trajectories; a step that ends with ||x|| <= level is replaced by the Henon step onto
+    ||x|| = level, and the trajectory freezes there."""
+    field = _vec_rescaled_field(system, switch)
+    step = jax.vmap(lambda x, t: rk4_step(field, 0.0, (x, t), dtau))
+    land = jax.vmap(lambda x, t: _vec_henon(system, switch, x, t, level))
+
+    def body(c: Any, _: Any) -> Any:
+        x, t, done = c
+        x1, t1 = step(x, t)
+        crossed = jnp.sum(x1 * x1, axis=-1) <= level * level
+        hit = crossed & ~done
+        xh, th = jax.lax.cond(jnp.any(hit), lambda: land(x, t), lambda: (x1, t1))
+        x1 = jnp.where(hit[:, None], xh, x1)
+        t1 = jnp.where(hit, th, t1)
+        bad = ~(jnp.all(jnp.isfinite(x1), axis=-1) & jnp.isfinite(t1))
+        x = jnp.where(done[:, None], x, x1)
+        t = jnp.where(done, t, jnp.where(bad, jnp.nan, t1))
+        return (x, t, done | hit | bad), None
+
+    carry, _ = jax.lax.scan(body, carry, None, length=n_steps)
+    return carry
+
+
+def settling_time_simulated_vec(
+    system: FixedTimeSystem,
+    x0s: Any,
+    level: float | None = None,
+    dtau: float = 1e-2,
+    chunk: int = 4096,
+    max_tau: float = 1e5,
+) -> np.ndarray:
+    """Settling times of the ``dim``-dimensional field from each row of ``x0s`` (shape
+    (k, dim)): first time ||x|| reaches ``level`` (default :func:`stop_level`).
+
+    The field's exponents switch on ||x|| = 1 (``system.kinks == (1.0,)``), where it is
+    discontinuous; so the orbit is integrated in two phases, the outer field (switch +1)
+    down to ||x|| = 1 and the inner one (switch -1) down to ``level``, each phase ending
+    exactly on its level by a Henon step. Steps are relative in ||x|| (module doc).
+    """
+    X = np.atleast_2d(np.asarray(x0s, dtype=float))
+    if X.shape[-1] != system.dim or not np.all(np.isfinite(X)):
+        raise ValueError(
+            f"{system.name}: initial states must be finite rows of length {system.dim}"
+        )
+    if tuple(system.kinks) != (1.0,):
+        raise ValueError(f"{system.name}: the n-dim simulation handles one norm switch at 1")
+    lev = stop_level(system) if level is None else float(level)
+    if not 0 < lev < 1:
+        raise ValueError("the n-dim simulation needs a stop level in (0, 1)")
+    x, t = jnp.asarray(X), jnp.zeros(X.shape[0])
+    for switch, target in ((1.0, 1.0), (-1.0, lev)):
+        done = jnp.asarray(np.linalg.norm(np.asarray(x), axis=-1) <= target)
+        carry, tau = (x, t, done), 0.0
+        while not bool(np.all(np.asarray(carry[2]))):
+            if tau >= max_tau:
+                raise RuntimeError(f"{system.name}: not settled by tau = {max_tau:g}")
+            carry = _run_vec_chunk(system, carry, switch, target, dtau, chunk)
+            tau += chunk * dtau
+        x, t = carry[0], carry[1]
+    return np.asarray(t, dtype=float)
+
+
+def default_directions(n: int, n_random: int = 8, seed: int = 0) -> np.ndarray:
+    """Unit directions in R^n: all components equal, one axis, then ``n_random`` random
+    ones (Gaussian, signs kept) from ``numpy.random.default_rng(seed)``."""
+    rng = np.random.default_rng(seed)
+    dirs = [np.ones(n), np.eye(n)[0]] + list(rng.standard_normal((n_random, n)))
+    D = np.asarray(dirs, dtype=float)
+    return D / np.linalg.norm(D, axis=1, keepdims=True)
+
+
 # --------------------------------------------------------------------------- verification
 def default_initial_states(points: int = 25) -> np.ndarray:
     """x0 log-spaced over 1e-6 .. 1e6."""
     return np.logspace(-6, 6, points)
 
 
+PRINTED_LABEL = "bound"
+FAILED_LABEL = "not a bound (as printed)"
+
+
+def bound_label(holds: bool) -> str:
+    """ "bound" if the printed bound holds on every measured case, else
+    "not a bound (as printed)"."""
+    return PRINTED_LABEL if holds else FAILED_LABEL
+
+
+def initial_vectors(dim: int, magnitudes: Any = None, directions: Any = None) -> np.ndarray:
+    """Rows m d for every magnitude m (default 1e-6..1e6) and unit direction d (default
+    :func:`default_directions`)."""
+    mags = default_initial_states() if magnitudes is None else np.atleast_1d(magnitudes)
+    D = default_directions(dim) if directions is None else np.atleast_2d(directions)
+    D = D / np.linalg.norm(D, axis=1, keepdims=True)
+    return (np.asarray(mags, float)[None, :, None] * D[:, None, :]).reshape(-1, dim)
+
+
 def verify_bound(
     system: FixedTimeSystem, x0s: Any = None, method: str = "simulation"
 ) -> dict[str, Any]:
-    """Measured settling times against the bound.
+    """Measured settling times against the bound, on the system as its law uses it.
 
-    Returns {"bound", "settling_times": [[x0, T], ...], "max_settling_time", "holds"},
-    plain floats/bools (JSON-serialisable). ``method`` is "simulation" (core RK4,
-    to :func:`stop_level`) or "quadrature" (to ``target``).
+    Scalar systems (``dim == 1``): ``x0s`` are scalars. ``dim > 1``: ``x0s`` are rows of
+    length ``dim``, or magnitudes combined with :func:`default_directions`
+    (:func:`initial_vectors`); simulation only. Returns plain floats/bools/strings:
+    "bound" and "printed_bound" (the system's ``bound()``), "settling_times"
+    ([[|x0| or ||x0||, T], ...]), "max_settling_time", "holds" (the printed bound holds),
+    "label" (:func:`bound_label`); where the system has a ``corrected_bound()``, also
+    "corrected_bound" and "corrected_holds"; for ``dim > 1``, "dim" and
+    "initial_states". ``method``: "simulation" (core RK4, to :func:`stop_level`) or
+    "quadrature" (scalar only, to ``target``).
     """
-    x0 = default_initial_states() if x0s is None else np.atleast_1d(np.asarray(x0s, float))
-    if method == "simulation":
-        T = settling_time_simulated(system, x0)
-    elif method == "quadrature":
-        T = np.atleast_1d(settling_time_quadrature(system, x0))
+    dim = system.dim
+    if dim > 1:
+        if method != "simulation":
+            raise ValueError(f"{system.name} with n = {dim}: only method='simulation'")
+        raw = default_initial_states() if x0s is None else np.asarray(x0s, float)
+        x0 = raw if raw.ndim == 2 else initial_vectors(dim, raw)
+        T = settling_time_simulated_vec(system, x0)
+        mags = np.linalg.norm(x0, axis=1)
     else:
-        raise ValueError(f'method must be "simulation" or "quadrature" (got {method!r})')
+        x0 = default_initial_states() if x0s is None else np.atleast_1d(np.asarray(x0s, float))
+        mags = x0
+        if method == "simulation":
+            T = settling_time_simulated(system, x0)
+        elif method == "quadrature":
+            T = np.atleast_1d(settling_time_quadrature(system, x0))
+        else:
+            raise ValueError(f'method must be "simulation" or "quadrature" (got {method!r})')
     bound = float(system.bound())
     tmax = float(np.max(T))
-    return {
+    finite = bool(np.all(np.isfinite(T)))
+    holds = finite and tmax <= bound
+    out: dict[str, Any] = {
         "bound": bound,
-        "settling_times": [[float(a), float(b)] for a, b in zip(x0, T, strict=True)],
+        "printed_bound": bound,
+        "settling_times": [[float(a), float(b)] for a, b in zip(mags, T, strict=True)],
         "max_settling_time": tmax,
-        "holds": bool(np.all(np.isfinite(T)) and tmax <= bound),
+        "holds": holds,
+        "label": bound_label(holds),
     }
+    corrected = system.corrected_bound()
+    if corrected is not None:
+        out["corrected_bound"] = float(corrected)
+        out["corrected_holds"] = finite and tmax <= float(corrected)
+    if dim > 1:
+        out["dim"] = dim
+        out["initial_states"] = np.asarray(x0, float).tolist()
+    return out
 
 
 def plot_settling(result: dict[str, Any], path: Any, title: str = "") -> None:
@@ -276,14 +430,19 @@ def plot_settling(result: dict[str, Any], path: Any, title: str = "") -> None:
 
     data = np.asarray(result["settling_times"], dtype=float)
     fig, ax = plt.subplots(figsize=(6.0, 3.8))
-    ax.semilogx(np.abs(data[:, 0]), data[:, 1], "o-", ms=3, label="measured settling time")
-    ax.axhline(result["bound"], color="C3", ls="--", label=f"bound {result['bound']:.4g} s")
+    style = "o" if "dim" in result else "o-"
+    ax.semilogx(np.abs(data[:, 0]), data[:, 1], style, ms=3, label="measured settling time")
+    ax.axhline(result["bound"], color="C3", ls="--", label=f"printed {result['bound']:.4g} s")
+    if "corrected_bound" in result:
+        c = result["corrected_bound"]
+        ax.axhline(c, color="C2", ls=":", label=f"corrected {c:.4g} s")
     ax.set_xlabel("|x0|")
     ax.set_ylabel("settling time [s]")
-    verdict = "holds" if result["holds"] else "VIOLATED"
-    ax.set_title(f"{title} (bound {verdict})".strip())
+    verdict = result.get("label", "bound" if result["holds"] else "not a bound (as printed)")
+    ax.set_title(f"{title} ({verdict})".strip())
     ax.grid(True, which="both", alpha=0.3)
-    ax.set_ylim(0, 1.15 * max(result["bound"], float(np.nanmax(data[:, 1]))))
+    top = max(result["bound"], result.get("corrected_bound", 0.0), float(np.nanmax(data[:, 1])))
+    ax.set_ylim(0, 1.15 * top)
     ax.legend(loc="center left")
     fig.tight_layout()
     fig.savefig(path, dpi=120)

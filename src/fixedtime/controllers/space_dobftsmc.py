@@ -68,6 +68,7 @@ __all__ = [
     "lumped_uncertainty_models",
     "patch_coefficients",
     "printed_patch_coefficients",
+    "reaching_exponent_regimes",
     "reaching_law",
     "surface_terms",
 ]
@@ -179,12 +180,18 @@ class SurfaceGains:
         for k in ("s_m", "s_n", "s_r"):
             positive(k, getattr(self, k), "eq. (32), N(e1)")
 
-    def sliding_bound(self) -> float:
-        """t_s of eq. (44) (:class:`fixedtime.core.fixed_time.SmSliding`)."""
+    def sliding_system(self, n: int = 1) -> SmSliding:
+        """The sliding motion eq. (42) for n joints (:class:`SmSliding`)."""
         return SmSliding(
             m1=self.m1, n1=self.n1, p1=self.p1, q1=self.q1, k_a=self.k_a, k_b=self.k_b,
-            s_m=self.s_m, s_n=self.s_n, s_r=self.s_r,
-        ).bound()  # fmt: skip
+            s_m=self.s_m, s_n=self.s_n, s_r=self.s_r, n=n,
+        )  # fmt: skip
+
+    def sliding_bound(self, n: int = 1) -> float:
+        """t_s: eq. (44) as printed for n = 1 (a bound only for one joint); for n > 1 the
+        corrected n-joint bound with Lemma 1's factor (``SmSliding.corrected_bound``)."""
+        sys = self.sliding_system(n)
+        return sys.bound() if n == 1 else sys.corrected_bound()
 
 
 @pytree_dataclass
@@ -218,13 +225,19 @@ class ReachingGains:
         for k in ("gamma1", "gamma2", "gamma3", "ss_m", "ss_n", "ss_r"):
             positive(k, getattr(self, k), src)
 
-    def reaching_bound(self) -> float:
-        """T_r after eq. (41) in the eq. (12) form (:class:`SmReaching`, see its docs)."""
+    def reaching_system(self, n: int = 1) -> SmReaching:
+        """The reaching phase eq. (39), e_f = 0, for n joints (:class:`SmReaching`)."""
         return SmReaching(
             m2=self.m2, n2=self.n2, p2=self.p2, q2=self.q2, gamma1=self.gamma1,
             gamma2=self.gamma2, gamma3=self.gamma3, ss_m=self.ss_m, ss_n=self.ss_n,
-            ss_r=self.ss_r,
-        ).bound()  # fmt: skip
+            ss_r=self.ss_r, n=n,
+        )  # fmt: skip
+
+    def reaching_bound(self, n: int = 1) -> float:
+        """T_r: after eq. (41) as printed (eq. 12 form) for n = 1 (one joint only); for
+        n > 1 the corrected n-joint bound (``SmReaching.corrected_bound``)."""
+        sys = self.reaching_system(n)
+        return sys.bound() if n == 1 else sys.corrected_bound()
 
 
 def safe_norm(x: Array) -> Array:
@@ -315,6 +328,31 @@ def surface_terms(g: SurfaceGains, e1: Array, e2: Array) -> dict[str, Array]:
     }
 
 
+def reaching_exponent_regimes(s: Any) -> dict[str, float]:
+    """Where eq. (38) applies its "far" exponent 1 + 2 m2/n2 to small components.
+
+    ``s``: logged sliding variable, shape (time, n) (uniform samples). Returns fractions of
+    the samples: ``far`` (||s|| > 1), ``far_with_small`` (||s|| > 1 and some |s_i| < 1: the
+    exponent chosen on the norm is > 1 for components < 1, which slows them, eq. 38 vs
+    a per-joint switch), ``near`` (||s|| <= 1), ``far_small_components`` (mean fraction
+    of components with |s_i| < 1 over the ``far`` samples; 0 if none)."""
+    import numpy as np
+
+    S = np.atleast_2d(np.asarray(s, dtype=float))
+    norm = np.linalg.norm(S, axis=-1)
+    far = norm > 1.0
+    small = np.abs(S) < 1.0
+    far_small = far & small.any(axis=-1)
+    k = S.shape[0]
+    mean_small = float(small[far].mean()) if far.any() else 0.0
+    return {
+        "far": float(far.sum() / k),
+        "far_with_small": float(far_small.sum() / k),
+        "near": float((~far).sum() / k),
+        "far_small_components": mean_small,
+    }
+
+
 def reaching_law(g: ReachingGains, s: Array) -> Array:
     """N(s) (gamma1 sig^{1+2 sigma2}(s) + gamma2 sig^{2 lambda2 - 1}(s) + gamma3 s)
     (eq. 38 without -H0), sigma2 and lambda2 at ||s|| in the eq. (11) form."""
@@ -385,11 +423,33 @@ class DOBFTSMC:
             require(self.observer.n == n, "observer.z_d0", f"have {n} entries (joints)", "eq. 20")
 
     def bounds(self) -> dict[str, float]:
-        """T_d (eq. 29), T_r (after eq. 41) and t_s (eq. 44); T_s <= max(T_d, T_r) + t_s."""
+        """Settling-time bounds for this controller's n joints (n = ``model.n_joints``).
+
+        ``T_d``: eq. (29), valid for n joints (eq. 27 applies Lemma 1 correctly).
+        ``*_printed_one_joint``: T_r after eq. (41), t_s of eq. (44) and
+        T_s = max(T_d, T_r) + t_s as printed; they are one-joint values, NOT bounds for
+        n > 1 (exponents switch on ||s||, ||e1||, and eq. 40, 43 drop Lemma 1's n^(1-w)).
+        ``T_r``, ``t_s``: the corrected n-joint bounds (``SmReaching/SmSliding.
+        corrected_bound``; the printed ones when n = 1), and
+        ``T_s = T_d + T_r + t_s``: s(T_d) is arbitrary (e_f != 0 before T_d), so the
+        reaching time counts from T_d, not from 0 as max(T_d, T_r) assumes. See
+        docs/assumptions.md (space manipulator, bounds)."""
+        n = int(getattr(self.model, "n_joints", self.observer.n))
         T_d = float(self.observer.gains.T_d)
-        T_r = self.reaching.reaching_bound()
-        t_s = self.surface.sliding_bound()
-        return {"T_d": T_d, "T_r": T_r, "t_s": t_s, "T_s": max(T_d, T_r) + t_s}
+        T_r1 = self.reaching.reaching_bound(1)
+        t_s1 = self.surface.sliding_bound(1)
+        T_r = self.reaching.reaching_bound(n)
+        t_s = self.surface.sliding_bound(n)
+        return {
+            "n": float(n),
+            "T_d": T_d,
+            "T_r_printed_one_joint": T_r1,
+            "t_s_printed_one_joint": t_s1,
+            "T_s_printed_one_joint": max(T_d, T_r1) + t_s1,
+            "T_r": T_r,
+            "t_s": t_s,
+            "T_s": T_d + T_r + t_s,
+        }
 
     def init(self, t0: Array, y0: Any, ref0: JointReference) -> DOBFTSMCState:
         e1 = y0.q - ref0.q

@@ -52,13 +52,23 @@ def switch_sgn(x: ArrayLike) -> Array:
     return jnp.sign(jnp.abs(jnp.asarray(x)) - 1.0)
 
 
+def sigma_from_switch(s: ArrayLike, m: Any, n: Any, p: Any, q: Any) -> Array:
+    """sigma = m/(2n) (1 + s) + (p/(2q) - 1/2)(1 - s) for a switch value s = sgn(r - 1)."""
+    s = jnp.asarray(s)
+    return m / (2 * n) * (1 + s) + (p / (2 * q) - 0.5) * (1 - s)
+
+
+def lambda_from_switch(s: ArrayLike, m: Any, n: Any, p: Any, q: Any) -> Array:
+    """lambda = (p/q + m/(2n)) + (1 - p/q + m/(2n)) s for a switch value s = sgn(r - 1)."""
+    return (p / q + m / (2 * n)) + (1 - p / q + m / (2 * n)) * jnp.asarray(s)
+
+
 def sigma_exponent(x: ArrayLike, m: Any, n: Any, p: Any, q: Any) -> Array:
     """sigma(x) = m/(2n) (1 + sgn(|x|-1)) + (p/(2q) - 1/2)(1 - sgn(|x|-1)) (eq. 11, 33, 38).
 
     Equals m/n on |x| > 1 and p/q - 1 on |x| < 1.
     """
-    s = switch_sgn(x)
-    return m / (2 * n) * (1 + s) + (p / (2 * q) - 0.5) * (1 - s)
+    return sigma_from_switch(switch_sgn(x), m, n, p, q)
 
 
 def lambda_exponent(x: ArrayLike, m: Any, n: Any, p: Any, q: Any) -> Array:
@@ -67,8 +77,19 @@ def lambda_exponent(x: ArrayLike, m: Any, n: Any, p: Any, q: Any) -> Array:
     Equals 1 + m/n on |x| > 1 and 2p/q - 1 on |x| < 1. (Eq. 38 prints sigma_2/2 where
     m_2/(2 n_2) is meant; this function is the eq. 11 form used for all three.)
     """
-    s = switch_sgn(x)
-    return (p / q + m / (2 * n)) + (1 - p / q + m / (2 * n)) * s
+    return lambda_from_switch(switch_sgn(x), m, n, p, q)
+
+
+def vector_norm(x: ArrayLike) -> Array:
+    """Euclidean norm over the last axis, kept as a trailing axis of length 1."""
+    x = jnp.asarray(x)
+    return jnp.sqrt(jnp.sum(x * x, axis=-1, keepdims=True))
+
+
+def lemma1_factor(n: int, w: float) -> float:
+    """Lemma 1, eq. (2), v_j >= 0: sum v_j^w >= n^{1-w} (sum v_j)^w for w > 1, and
+    sum v_j^w >= (sum v_j)^w (factor 1) for 0 < w <= 1. Returns the factor."""
+    return float(n) ** (1.0 - w) if w > 1 else 1.0
 
 
 def gain_n(x: ArrayLike, s_a: Any, s_b: Any, s_c: Any) -> Array:
@@ -127,11 +148,25 @@ class FixedTimeSystem:
         """Level that counts as settled (0: exact fixed-time convergence)."""
         return 0.0
 
+    @property
+    def dim(self) -> int:
+        """Dimension of the state the bound is about (1: the scalar field ``rhs``)."""
+        return 1
+
     def rhs(self, x: ArrayLike) -> Array:  # pragma: no cover - overridden
         raise NotImplementedError
 
+    def field(self, x: ArrayLike, switch: ArrayLike | None = None) -> Array:
+        """The ``dim``-dimensional vector field on the last axis of ``x`` (systems with
+        ``dim > 1``); ``switch`` overrides sgn(||x|| - 1) where exponents switch on a norm."""
+        raise NotImplementedError(f"{self.name} has no vector form")
+
     def bound(self) -> float:  # pragma: no cover - overridden
         raise NotImplementedError
+
+    def corrected_bound(self) -> float | None:
+        """Our corrected bound where the printed one fails (None: none needed)."""
+        return None
 
     def params(self) -> dict[str, Any]:
         """The parameters as a plain dict (JSON-friendly)."""
@@ -159,6 +194,11 @@ def _check_mnpq(src: str, i: str, m: Any, n: Any, p: Any, q: Any, lower: float) 
     v.require(m > n, f"m{i}/n{i}", f"satisfy m{i} > n{i} (got {m}/{n})", src)
     rule = f"q{i}/2" if lower == 0.5 else f"3/4 q{i}"
     v.require(lower * q < p < q, f"p{i}/q{i}", f"satisfy {rule} < p{i} < q{i} (got {p}/{q})", src)
+
+
+def _check_dim(n: Any, src: str) -> None:
+    ok = not isinstance(n, bool) and float(n).is_integer() and n >= 1
+    v.require(ok, "n", f"be a positive integer (got {n})", src)
 
 
 # --------------------------------------------------------------------------- space manipulator
@@ -387,10 +427,14 @@ class SmObserver(FixedTimeSystem):
 
 @pytree_dataclass
 class SmSliding(FixedTimeSystem):
-    """Sliding phase, eq. (42) on s = 0 (scalar e1, first branch of eq. 33):
+    """Sliding phase, eq. (42) on s = 0 (first branch of eq. 33):
     e1' = -N(e1) (k_a sig^{1+2 sigma1}(e1) + k_b sig^{2 lambda1 - 1}(e1)). Defaults: Table 2.
 
-    Equals Theorem 1's field with m0/n0 = 2 m1/n1, p0/q0 = 2 p1/q1 - 1, c1 = k_a, c2 = k_b.
+    ``rhs`` is the one-joint (scalar) field; it equals Theorem 1's with m0/n0 = 2 m1/n1,
+    p0/q0 = 2 p1/q1 - 1, c1 = k_a, c2 = k_b. ``field`` is the n-joint law (key ``n``) as
+    eq. (32)-(33) and ``controllers.space_dobftsmc`` use it: sigma1, lambda1 and N switch
+    on ||e1||, sig acts per joint. ``bound()`` is eq. (44) as printed, the supremum for
+    n = 1 only; ``corrected_bound()`` puts Lemma 1's factor into eq. (43) (see there).
     """
 
     m1: int = 9  # Table 2
@@ -402,11 +446,23 @@ class SmSliding(FixedTimeSystem):
     s_m: float = 0.5  # Table 2
     s_n: float = 0.5  # Table 2
     s_r: float = 1.0  # Table 2
+    n: int = static_field(default=1)  # number of joints (dim of e1); 7 in Sec. 4
 
     name: ClassVar[str] = "sm-sliding"
     paper: ClassVar[str] = SM
     equation: ClassVar[str] = "sliding phase eq. (42)-(43); bound eq. (44)"
-    keys: ClassVar[tuple[str, ...]] = ("m1", "n1", "p1", "q1", "k_a", "k_b", "s_m", "s_n", "s_r")
+    keys: ClassVar[tuple[str, ...]] = (
+        "m1",
+        "n1",
+        "p1",
+        "q1",
+        "k_a",
+        "k_b",
+        "s_m",
+        "s_n",
+        "s_r",
+        "n",
+    )
     kinks: ClassVar[tuple[float, ...]] = (1.0,)
 
     def __post_init__(self) -> None:
@@ -415,6 +471,11 @@ class SmSliding(FixedTimeSystem):
         _check_mnpq(src, "1", self.m1, self.n1, self.p1, self.q1, 0.75)
         for k in ("k_a", "k_b", "s_m", "s_n", "s_r"):
             v.positive(k, getattr(self, k), src)
+        _check_dim(self.n, "eq. (32), e1 in R^n")
+
+    @property
+    def dim(self) -> int:
+        return int(self.n)
 
     def rhs(self, x: ArrayLike) -> Array:
         """Eq. (42)."""
@@ -424,19 +485,51 @@ class SmSliding(FixedTimeSystem):
         n = gain_n(e, self.s_m, self.s_n, self.s_r)
         return -n * (self.k_a * sig(e, 1 + 2 * s1) + self.k_b * sig(e, 2 * l1 - 1))
 
+    def field(self, x: ArrayLike, switch: ArrayLike | None = None) -> Array:
+        """Eq. (42) for e1 in R^n (last axis): exponents and N on ||e1|| (eq. 32-33)."""
+        e = jnp.asarray(x)
+        r = vector_norm(e)
+        sw = switch_sgn(r) if switch is None else jnp.asarray(switch)
+        a = 1 + 2 * sigma_from_switch(sw, self.m1, self.n1, self.p1, self.q1)
+        b = 2 * lambda_from_switch(sw, self.m1, self.n1, self.p1, self.q1) - 1
+        N = gain_n(r, self.s_m, self.s_n, self.s_r)
+        return -N * (self.k_a * sig(e, a) + self.k_b * sig(e, b))
+
+    def inner_time(self) -> float:
+        """q1/(2 (q1-p1) k_a) (1 - (k_b/k_a) ln(1 + k_a/k_b)): ||e1|| from 1 to 0, N = 1."""
+        return (
+            self.q1
+            / (2 * (self.q1 - self.p1) * self.k_a)
+            * _one_minus_log1p_over(self.k_a / self.k_b)
+        )
+
+    def outer_time(self) -> float:
+        """n1/(2 (k_a+k_b) m1): |e1| from infinity to 1, N = 1, one joint."""
+        return self.n1 / (2 * (self.k_a + self.k_b) * self.m1)
+
     def bound(self) -> float:
-        """Eq. (44): n1/(2 (k_a+k_b) m1) + q1/(2 (q1-p1) k_a) (1 - (k_b/k_a) ln(1 + k_a/k_b))."""
-        ka, kb = self.k_a, self.k_b
-        return self.n1 / (2 * (ka + kb) * self.m1) + self.q1 / (
-            2 * (self.q1 - self.p1) * ka
-        ) * _one_minus_log1p_over(ka / kb)
+        """Eq. (44) as printed: n1/(2 (k_a+k_b) m1) + q1/(2 (q1-p1) k_a) (1 - (k_b/k_a)
+        ln(1 + k_a/k_b)); the one-joint supremum (N -> 1), not a bound for n > 1."""
+        return self.outer_time() + self.inner_time()
+
+    def corrected_bound(self) -> float:
+        """Eq. (44) with Lemma 1 in eq. (43): on ||e1|| > 1, V2 = ||e1||^2,
+        sum |e1i|^{2+2m1/n1} >= n^{-m1/n1} V2^{1+m1/n1}, so the outer term is multiplied
+        by n^{m1/n1}; inside, the exponents p1/q1 and 2p1/q1 - 1 are < 1 and the sum is
+        >= V2^w (factor 1). An upper bound for every e1(0) in R^n (docs/assumptions.md)."""
+        return self.inner_time() + float(self.n) ** (self.m1 / self.n1) * self.outer_time()
 
 
 @pytree_dataclass
 class SmReaching(FixedTimeSystem):
-    """Reaching phase, eq. (39) with e_f = 0 (scalar s):
+    """Reaching phase, eq. (39) with e_f = 0:
     s' = -N(s) (gamma1 sig^{1+2 sigma2}(s) + gamma2 sig^{2 lambda2 - 1}(s) + gamma3 s),
     lambda2 as eq. (11) (m2/(2 n2) where eq. 38 prints sigma2/2). Defaults: Table 2.
+
+    ``rhs`` is the one-joint (scalar) field; ``field`` the n-joint law (key ``n``) of
+    eq. (38) and ``controllers.space_dobftsmc.reaching_law``: sigma2, lambda2 and N switch
+    on ||s||, sig acts per joint. ``bound()`` is T_r as printed (one joint);
+    ``corrected_bound()`` puts Lemma 1's factor into eq. (40).
     """
 
     m2: int = 9  # Table 2
@@ -449,6 +542,7 @@ class SmReaching(FixedTimeSystem):
     ss_m: float = 0.5  # Table 2
     ss_n: float = 1.2  # Table 2
     ss_r: float = 2.0  # Table 2
+    n: int = static_field(default=1)  # number of joints (dim of s); 7 in Sec. 4
 
     name: ClassVar[str] = "sm-reaching"
     paper: ClassVar[str] = SM
@@ -464,6 +558,7 @@ class SmReaching(FixedTimeSystem):
         "ss_m",
         "ss_n",
         "ss_r",
+        "n",
     )
     kinks: ClassVar[tuple[float, ...]] = (1.0,)
 
@@ -474,6 +569,22 @@ class SmReaching(FixedTimeSystem):
         for k in ("gamma1", "gamma2", "ss_m", "ss_n", "ss_r"):
             v.positive(k, getattr(self, k), src)
         v.nonnegative("gamma3", self.gamma3, src)
+        _check_dim(self.n, "eq. (38), s in R^n")
+
+    @property
+    def dim(self) -> int:
+        return int(self.n)
+
+    def field(self, x: ArrayLike, switch: ArrayLike | None = None) -> Array:
+        """Eq. (39), e_f = 0, for s in R^n (last axis): exponents and N on ||s|| (eq. 38)."""
+        s = jnp.asarray(x)
+        r = vector_norm(s)
+        sw = switch_sgn(r) if switch is None else jnp.asarray(switch)
+        s2 = sigma_from_switch(sw, self.m2, self.n2, self.p2, self.q2)
+        l2 = lambda_from_switch(sw, self.m2, self.n2, self.p2, self.q2)
+        N = gain_n(r, self.ss_m, self.ss_n, self.ss_r)
+        nl = self.gamma1 * sig(s, 1 + 2 * s2) + self.gamma2 * sig(s, 2 * l2 - 1) + self.gamma3 * s
+        return -N * nl
 
     def rhs(self, x: ArrayLike) -> Array:
         """Eq. (39) with e_f = 0."""
@@ -497,14 +608,56 @@ class SmReaching(FixedTimeSystem):
         r1, r2 = self.rho_inner()
         return theorem1_bound(self.m2, self.n2, self.p2, self.q2, r1, r2)
 
-    def bound_derived(self) -> float:
-        """Our derivation: the exact supremum over s0 of the settling time of eq. (39) with
-        e_f = 0, N = 1, gamma3 = 0 (eq. 44's form with gamma's):
-        q2/(2 (q2-p2) gamma1) (1 - (g2/g1) ln(1 + g1/g2)) + n2/(2 (g1+g2) m2) <= bound()."""
+    def inner_time(self) -> float:
+        """q2/(2 (q2-p2) gamma1) (1 - (g2/g1) ln(1 + g1/g2)): ||s|| from 1 to 0 (N = 1,
+        gamma3 = 0)."""
         g1, g2 = self.gamma1, self.gamma2
-        return self.n2 / (2 * (g1 + g2) * self.m2) + self.q2 / (
-            2 * (self.q2 - self.p2) * g1
-        ) * _one_minus_log1p_over(g1 / g2)
+        return self.q2 / (2 * (self.q2 - self.p2) * g1) * _one_minus_log1p_over(g1 / g2)
+
+    def outer_time(self) -> float:
+        """n2/(2 (g1+g2) m2): |s| from infinity to 1 (N = 1, gamma3 = 0), one joint."""
+        return self.n2 / (2 * (self.gamma1 + self.gamma2) * self.m2)
+
+    def bound_derived(self) -> float:
+        """Our derivation: the exact supremum over s0 of the one-joint settling time of
+        eq. (39) with e_f = 0, N = 1, gamma3 = 0 (eq. 44's form with gamma's):
+        q2/(2 (q2-p2) gamma1) (1 - (g2/g1) ln(1 + g1/g2)) + n2/(2 (g1+g2) m2) <= bound()."""
+        return self.outer_time() + self.inner_time()
+
+    def corrected_bound(self) -> float:
+        """``bound_derived`` with Lemma 1 in eq. (40): on ||s|| > 1,
+        sum |s_i|^{2+2m2/n2} >= n^{-m2/n2} ||s||^{2+2m2/n2}, so the outer term is
+        multiplied by n^{m2/n2}; inside, the exponents 2p2/q2 and 4p2/q2 - 2 halve to
+        w <= 1 (factor 1). An upper bound for every s(0) in R^n (docs/assumptions.md)."""
+        return self.inner_time() + float(self.n) ** (self.m2 / self.n2) * self.outer_time()
+
+
+@pytree_dataclass
+class InvariantRay(FixedTimeSystem):
+    """The radial motion r = ||x|| of an n-dim system (``dim > 1``, field odd in every
+    component and symmetric under permutations, as eq. 38 and 42) along the invariant ray
+    x = r d, d = (1, ..., 1, 0, ..., 0)/sqrt(k) with k equal nonzero components:
+    r' = d . field(r d). Its settling time is the n-dim one from x0 = r0 d, exactly (scalar
+    quadrature, no simulation)."""
+
+    system: Any = None  # a FixedTimeSystem with dim > 1 and field()
+    k: int = static_field(default=1)  # number of equal nonzero components, 1..dim
+
+    name: ClassVar[str] = "invariant-ray"
+    equation: ClassVar[str] = "radial speed of an n-dim field on a k-equal-components ray"
+    kinks: ClassVar[tuple[float, ...]] = (1.0,)
+
+    def direction(self) -> Array:
+        n = self.system.dim
+        return jnp.where(jnp.arange(n) < self.k, 1.0 / math.sqrt(self.k), 0.0)
+
+    def rhs(self, x: ArrayLike) -> Array:
+        r = jnp.asarray(x)
+        d = self.direction()
+        return jnp.sum(self.system.field(r[..., None] * d) * d, axis=-1)
+
+    def bound(self) -> float:
+        return float(self.system.bound())
 
 
 # --------------------------------------------------------------------------- arm
@@ -587,39 +740,47 @@ def arm_phi(
     return phi2, phi3
 
 
+def arm_inertia_eig_extremes(L1: Any, L2: Any, L3: Any) -> tuple[Array, Array]:
+    """(inf_q lambda_min(M(q)), sup_q lambda_max(M(q))) for the arm's
+    M = [[L1 + L2 + 2 L3 c, L2 + L3 c], [L2 + L3 c, L2]], c = cos q2 (Sec. IV), exactly.
+
+    M = A + c B is affine in c in [-1, 1]; lambda_max(A + c B) is convex in c and
+    lambda_min concave (max/min of the Rayleigh quotient, affine in c), so both extremes
+    sit at c = +-1 (q2 = 0, pi), where the 2x2 eigenvalues are tr/2 +- sqrt((tr/2)^2 - det).
+    """
+    c = jnp.array([1.0, -1.0])
+    m11, m12, m22 = L1 + L2 + 2 * L3 * c, L2 + L3 * c, L2
+    half_tr = 0.5 * (m11 + m22)
+    root = jnp.hypot(0.5 * (m11 - m22), m12)
+    return jnp.min(half_tr - root), jnp.max(half_tr + root)
+
+
 @pytree_dataclass
 class ArmT1(FixedTimeSystem):
     """Reaching phase, comparison system of eq. (34) with zeta_2 = 0 (true model, no RBFNN
     weight errors): V' = -phi2 V^{(1+beta1)/2} - phi3 V^{(1+beta2)/2}; bound eq. (35).
 
     ``eig`` selects the eigenvalue of M in phi2, phi3: "min" as printed, "max" as the
-    inequality V <= lambda_max(M)/2 |S|^2 requires. Defaults: Sec. IV (K3 = 50,
-    lambda_min(K4) = 2, beta1 = 0.5, beta2 = 2, N = 2) and the inf/sup over q2 of the
-    eigenvalues of the paper's M_a with L = [2.9, 0.76, 0.87].
+    inequality V <= lambda_max(M)/2 |S|^2 requires. lambda_min(M), lambda_max(M) are the
+    inf/sup over q of the eigenvalues of the model in use, M(q2) with lumped parameters
+    L1, L2, L3 (:func:`arm_inertia_eig_extremes`). Defaults: Sec. IV (K3 = 50,
+    lambda_min(K4) = 2, beta1 = 0.5, beta2 = 2, N = 2, L = [2.9, 0.76, 0.87]).
     """
 
     K3: float = 50.0  # lambda_min(K3), Sec. IV
     K4: float = 2.0  # lambda_min(K4) = min(2, 5), Sec. IV
     beta1: float = 0.5  # in (0, 1), Sec. IV
     beta2: float = 2.0  # > 1, Sec. IV
-    lambda_min_M: float = 0.2446  # kg m^2, inf_q2 lambda_min(M_a(q2)), L of Sec. IV
     N: int = 2  # number of joints
-    lambda_max_M: float = 5.916  # kg m^2, sup_q2 lambda_max(M_a(q2))
+    L1: float = 2.9  # kg m^2, M11 = L1 + L2 + 2 L3 cos q2 (Sec. IV, ArmParams.L[0])
+    L2: float = 0.76  # kg m^2, M22 (Sec. IV, ArmParams.L[1])
+    L3: float = 0.87  # kg m^2, M12 = L2 + L3 cos q2 (Sec. IV, ArmParams.L[2])
     eig: str = static_field(default="min")  # "min" (paper) or "max" (correct direction)
 
     name: ClassVar[str] = "arm-T1"
     paper: ClassVar[str] = ARM
     equation: ClassVar[str] = "Theorem 1 stage 1, eq. (34); bound eq. (35)"
-    keys: ClassVar[tuple[str, ...]] = (
-        "K3",
-        "K4",
-        "beta1",
-        "beta2",
-        "lambda_min_M",
-        "N",
-        "lambda_max_M",
-        "eig",
-    )
+    keys: ClassVar[tuple[str, ...]] = ("K3", "K4", "beta1", "beta2", "N", "L1", "L2", "L3", "eig")
     state: ClassVar[str] = "lyapunov"
 
     def __post_init__(self) -> None:
@@ -629,17 +790,33 @@ class ArmT1(FixedTimeSystem):
         v.positive("K4", self.K4, src)
         v.in_open("beta1", self.beta1, 0.0, 1.0, src)
         v.in_open("beta2", self.beta2, 1.0, math.inf, src)
-        v.positive("lambda_min_M", self.lambda_min_M, src)
-        v.positive("lambda_max_M", self.lambda_max_M, src)
+        for k in ("L1", "L2", "L3"):
+            v.positive(k, getattr(self, k), "Sec. IV")
         v.require(
-            self.lambda_min_M <= self.lambda_max_M,
-            "lambda_min_M",
-            f"be <= lambda_max_M (got {self.lambda_min_M} > {self.lambda_max_M})",
-            src,
+            self.L1 * self.L2 > self.L3**2,
+            "L1 L2",
+            f"exceed L3^2 (M(q) positive definite; got {self.L1 * self.L2:.4g} <= "
+            f"{self.L3**2:.4g})",
+            "eq. (1)",
         )
         ok = float(self.N).is_integer() and self.N >= 1
         v.require(ok, "N", f"be a positive integer (got {self.N})", "Lemma 2 eq. (15)")
         v.require(self.eig in ("min", "max"), "eig", f'be "min" or "max" (got {self.eig!r})', src)
+
+    @classmethod
+    def from_lumped(cls, L: Any, **kw: Any) -> ArmT1:
+        """From the arm's lumped parameters L = (L1, ..., L5) (``ArmParams.L``)."""
+        return cls(L1=float(L[0]), L2=float(L[1]), L3=float(L[2]), **kw)
+
+    @property
+    def lambda_min_M(self) -> Array:
+        """inf over q of lambda_min(M(q)) for L1, L2, L3 (exact, closed form)."""
+        return arm_inertia_eig_extremes(self.L1, self.L2, self.L3)[0]
+
+    @property
+    def lambda_max_M(self) -> Array:
+        """sup over q of lambda_max(M(q)) for L1, L2, L3 (exact, closed form)."""
+        return arm_inertia_eig_extremes(self.L1, self.L2, self.L3)[1]
 
     def phi(self) -> tuple[Any, Any]:
         """(phi2, phi3) after eq. (34) with the selected eigenvalue."""
