@@ -34,6 +34,7 @@ from fixedtime.controllers.space_dobftsmc import (
     ReachingGains,
     SpaceManipulatorModel,
     SurfaceGains,
+    TruthOracle,
     lumped_uncertainty,
 )
 from fixedtime.core.pytree import replace, stack
@@ -126,14 +127,25 @@ DOB_KEYS: dict[str, Param] = {
     "gdot_source": Param(
         "ured", "", "Remark 4", "G' from a URED or analytic", choice("ured", "analytic")
     ),
+    "ydot_source": Param(
+        "ured",
+        "",
+        "Remark 4",
+        "the observer's y_d': URED, or exact from the true plant and d(t) (verification)",
+        choice("ured", "exact"),
+    ),
 }
 
 
 def _build_dob(v: Mapping[str, Any], ctx: Mapping[str, Any]) -> DOBFTSMC:
     ured = URED(h1=v["h1"], h2=v["h2"], mu=v["mu"])
     observer = PredefinedTimeDOB(
-        gains=_take(PredefinedTimeGains, v), ured=ured, z_d0=tuple(v["z_d0"])
+        gains=_take(PredefinedTimeGains, v),
+        ured=ured,
+        z_d0=tuple(v["z_d0"]),
+        ydot_source=v["ydot_source"],
     )
+    exact = v["ydot_source"] == "exact"
     return DOBFTSMC(
         surface=_take(SurfaceGains, v),
         reaching=_take(ReachingGains, v),
@@ -141,6 +153,7 @@ def _build_dob(v: Mapping[str, Any], ctx: Mapping[str, Any]) -> DOBFTSMC:
         model=SpaceManipulatorModel(ctx["model"]),
         gdot_ured=ured,
         gdot_source=v["gdot_source"],
+        truth=ctx["truth"] if exact else None,
     )
 
 
@@ -337,7 +350,9 @@ def model_params(v: Mapping[str, Any]) -> SpaceManipulatorParams:
 
 
 def _context(v: Mapping[str, Any]) -> dict[str, Any]:
-    return {"model": model_params(v)}
+    """The controller's model and, for ``dobftsmc.ydot_source=exact`` only, the truth."""
+    truth = TruthOracle(SpaceManipulatorModel(plant_params(v)), disturbance(v))
+    return {"model": model_params(v), "truth": truth}
 
 
 def disturbance(v: Mapping[str, Any]) -> Any:
@@ -391,6 +406,26 @@ def _sample(v: Mapping[str, Any], rng: np.random.Generator) -> dict[str, Any]:
     return {
         "mass_factors": tuple(float(x) for x in factors),
         "disturbance_gain": float(2.0 * rng.normal() - 1.0),
+    }
+
+
+# The claims distribution around Sec. 4.2's setting (docs/assumptions.md, "Claims
+# distribution (space manipulator)"): one draw per trial, the same for every controller.
+SPREAD_E1_SCALE = (0.5, 1.5)  # each e1_i(0) times U(0.5, 1.5), its sign kept
+SPREAD_MASS_SD = 0.1  # true masses M_i (1 + 0.1 N(0, 1)): Sec. 4.3's model error
+SPREAD_DISTURBANCE_GAIN = (0.5, 1.5)  # Sec. 4's d(t) times U(0.5, 1.5)
+
+
+def _spread(v: Mapping[str, Any], rng: np.random.Generator) -> dict[str, Any]:
+    """A draw around the paper's Sec. 4.2 setting: initial errors scaled per joint, true
+    masses as Sec. 4.3 perturbs them, the disturbance's amplitude scaled. The time grid,
+    the reference and the controllers' gains and model are never drawn."""
+    scale = rng.uniform(*SPREAD_E1_SCALE, size=7)
+    factors = 1.0 + SPREAD_MASS_SD * rng.normal(size=8)
+    return {
+        "e1_0": tuple(float(e * k) for e, k in zip(v["e1_0"], scale, strict=True)),
+        "mass_factors": tuple(float(x) for x in factors),
+        "disturbance_gain": float(rng.uniform(*SPREAD_DISTURBANCE_GAIN)),
     }
 
 
@@ -450,6 +485,7 @@ TABLES = register_scenario(
         build=_build_arm,
         context=_context,
         metrics=_arm_metrics,
+        spread=_spread,
         derive=lambda ds, v: with_f_true(ds, v),
     )
 )
