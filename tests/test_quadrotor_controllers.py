@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -260,3 +261,47 @@ def test_baselines_hover_and_track(ctrl):
     )
     assert ts < 3.0
     assert track < 0.1 and yaw < 0.02
+
+
+def test_matched_gains_are_the_nftbs_linearisation_at_the_origin():
+    """Backstepping with ``matched_backstepping_gains`` has the NFTBS's Jacobian at the
+    origin (finite differences of eq. 14 / 22 and of the e2 terms of eq. 17 / 25), and PID
+    with ``matched_pid_gains`` the same local error dynamics."""
+    from fixedtime.controllers.quadrotor_baselines import (
+        matched_backstepping_gains,
+        matched_pid_gains,
+    )
+    from fixedtime.controllers.quadrotor_nftbs import (
+        damping,
+        rotational_table2,
+        translational_table2,
+        virtual_control,
+    )
+
+    g = matched_backstepping_gains()
+    pid = matched_pid_gains()
+    h = 1e-7
+    for loop, (c1, c2), (kp, kd) in (
+        (translational_table2(), ("c1", "c2"), ("kp", "kd")),
+        (rotational_table2(), ("c1_r", "c2_r"), ("kp_r", "kd_r")),
+    ):
+        z = jnp.zeros(3)
+        d_alpha = (virtual_control(z, z + h, loop) - virtual_control(z, z - h, loop)) / (2 * h)
+        d_damp = (damping(z + h, loop) - damping(z - h, loop)) / (2 * h)
+        np.testing.assert_allclose(-np.asarray(d_alpha), g[c1], rtol=1e-6)
+        np.testing.assert_allclose(-np.asarray(d_damp), g[c2], rtol=1e-6)
+
+        # q'' = alpha'(e, e') - e + damping(e' - alpha(e)) near 0, by finite differences
+        def accel(e, ed, loop=loop):
+            a = lambda x: virtual_control(jnp.zeros(3), x, loop)  # noqa: E731
+            alpha_dot = jax.jvp(a, (e,), (ed,))[1]
+            return alpha_dot - e + damping(ed - a(e), loop)
+
+        de = (accel(z + h, z) - accel(z - h, z)) / (2 * h)
+        ded = (accel(z, z + h) - accel(z, z - h)) / (2 * h)
+        bs = QuadrotorBackstepping._step
+        np.testing.assert_allclose(de, bs(jnp.ones(3), z, z, g[c1], g[c2]), rtol=1e-5)
+        np.testing.assert_allclose(ded, bs(z, jnp.ones(3), z, g[c1], g[c2]), rtol=1e-5)
+        np.testing.assert_allclose(-np.asarray(de), pid[kp], rtol=1e-5)
+        np.testing.assert_allclose(-np.asarray(ded), pid[kd], rtol=1e-5)
+    assert g["c1"] == pytest.approx((12.2,) * 3) and g["c2_r"] == pytest.approx((121.5,) * 3)

@@ -42,7 +42,7 @@ from jax import Array
 
 from fixedtime.controllers.arm_nsft import TrueArmModel
 from fixedtime.core.blocks import SignalInfo
-from fixedtime.core.functions import abs_pow, sat_boundary_layer, sig
+from fixedtime.core.functions import abs_pow, sig
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import nonnegative, odd_positive_integer, positive, require
 from fixedtime.plants.arm2 import ArmMeasurement
@@ -95,10 +95,6 @@ class ArmTSM:
 
     gains: TSMGains = TSMGains()
     model: TrueArmModel = TrueArmModel()
-    # sw(s) in the switching term: "sign" as in ref. [9], or "sat" = sat(s / Phi), a
-    # boundary layer of width Phi (rad) that removes the chattering of sign(s)
-    switching: str = static_field(default="sign")
-    Phi: float = static_field(default=0.05)
 
     signal_info: ClassVar[dict[str, SignalInfo]] = {
         "s": SignalInfo("rad", ("1", "2"), "terminal sliding variable s"),
@@ -108,9 +104,6 @@ class ArmTSM:
 
     def __post_init__(self) -> None:
         require(len(tuple(self.gains.K)) == 2, "K", "have 2 entries (2-link arm)", _SRC)
-        ok = self.switching in ("sign", "sat")
-        require(ok, "switching", f"be 'sign' or 'sat' (got {self.switching!r})", _SRC)
-        require(float(self.Phi) > 0, "Phi", f"be > 0 (got {self.Phi})", "boundary layer")
 
     def init(self, t0: Array, y0: ArmMeasurement, ref0: JointReference) -> tuple:
         return ()
@@ -123,8 +116,7 @@ class ArmTSM:
         edot = jnp.asarray(y.qdot) - jnp.asarray(ref.qdot)
         s = tsm_surface(g, e, edot)
         M, C, G, _ = self.model.terms((), y.q, y.qdot)
-        sw = jnp.sign(s) if self.switching == "sign" else sat_boundary_layer(s, self.Phi)
-        switch = -M @ (jnp.asarray(g.K) * sw)
+        switch = -M @ (jnp.asarray(g.K) * jnp.sign(s))
         a = jnp.asarray(ref.qddot) - g.beta * (g.q / g.p) * sig(edot, 2.0 - g.p / g.q)
         tau = M @ a + C @ y.qdot + G - y.tau_e + switch
         return tau, {"s": s, "e_manifold": e, "tau_switch": switch}

@@ -7,8 +7,13 @@ gives the torques. Errors e = eta - eta_d, e_rho = rho - rho_d (yaw wrapped); th
 attitude loops use rho_d' = [0, 0, psi_d'] (no differentiator: the baselines have none).
 
 The paper gives none of their gains ("carefully adjusted to achieve uniform convergence
-times"); ours were tuned so that the four Sec. 4.2 regulation cases settle (2 % band) in
-the same 1-2.5 s range as the NFTBS, see docs/assumptions.md (quadrotor_controllers).
+times"); ours ("paper-style") were tuned so that the four Sec. 4.2 regulation cases
+settle (2 % band) in the same 1-2.5 s range as the NFTBS, see docs/assumptions.md
+(quadrotor_controllers). Settling alone leaves the gain level free: near the origin the NFTBS
+with Table 2 gains is a backstepping law with much higher gains. The "matched" baselines
+(:func:`matched_backstepping_gains`, :func:`matched_pid_gains`) take exactly those local
+linear gains. FTPD has no local linear gain (sig^a with a < 1 has an infinite slope at 0),
+so the procedure does not apply to it.
 
 FTPD: the paper's ref. [37] is not identifiable from our copy of the paper (its reference
 list is missing). We use the standard bi-limit homogeneous fixed-time PD for a double
@@ -36,10 +41,14 @@ import jax.numpy as jnp
 from jax import Array
 
 from fixedtime.controllers.quadrotor_nftbs import (
+    LoopGains,
     attitude_error,
     euler_rate_matrix_inv,
+    local_linear_gains,
     measurement_state,
+    rotational_table2,
     thrust_command,
+    translational_table2,
 )
 from fixedtime.core.functions import sig
 from fixedtime.core.pytree import pytree_dataclass
@@ -48,7 +57,14 @@ from fixedtime.plants.actuators import is_concrete
 from fixedtime.plants.quadrotor import QuadrotorMeasurement, QuadrotorParams, rotational_terms
 from fixedtime.references.quadrotor import QuadrotorReference
 
-__all__ = ["PIDState", "QuadrotorBackstepping", "QuadrotorFTPD", "QuadrotorPID"]
+__all__ = [
+    "PIDState",
+    "QuadrotorBackstepping",
+    "QuadrotorFTPD",
+    "QuadrotorPID",
+    "matched_backstepping_gains",
+    "matched_pid_gains",
+]
 
 _E3 = (0.0, 0.0, 1.0)
 
@@ -78,6 +94,36 @@ def _assemble(
 ):
     u_f, phi_d, theta_d, u_bar = thrust_command(u_eta, y.euler[2], params, min_v, max_tilt)
     return u_f, phi_d, theta_d, u_bar
+
+
+# ------------------------------------------------------------------ matched gains
+
+
+def matched_backstepping_gains(
+    eta: LoopGains | None = None, rho: LoopGains | None = None
+) -> dict[str, tuple[float, ...]]:
+    """c1, c2, c1_r, c2_r (1/s) of :class:`QuadrotorBackstepping` equal to the NFTBS's local
+    linear gains (:func:`~fixedtime.controllers.quadrotor_nftbs.local_linear_gains`; Table 2
+    by default)."""
+    c1, c2 = local_linear_gains(eta or translational_table2())
+    c1_r, c2_r = local_linear_gains(rho or rotational_table2())
+    return {"c1": c1, "c2": c2, "c1_r": c1_r, "c2_r": c2_r}
+
+
+def matched_pid_gains(
+    eta: LoopGains | None = None, rho: LoopGains | None = None
+) -> dict[str, tuple[float, ...]]:
+    """kp, kd, kp_r, kd_r of :class:`QuadrotorPID` giving the NFTBS's local linear error
+    dynamics: backstepping q'' = -(1 + c1 c2) e - (c1 + c2) e' (1/s^2, 1/s). The integral
+    gains have no NFTBS counterpart and are left to the caller."""
+    g = matched_backstepping_gains(eta, rho)
+
+    def pd(c1: tuple, c2: tuple) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        kp = tuple(1.0 + a * b for a, b in zip(c1, c2, strict=True))
+        return kp, tuple(a + b for a, b in zip(c1, c2, strict=True))
+
+    (kp, kd), (kp_r, kd_r) = pd(g["c1"], g["c2"]), pd(g["c1_r"], g["c2_r"])
+    return {"kp": kp, "kd": kd, "kp_r": kp_r, "kd_r": kd_r}
 
 
 # ------------------------------------------------------------------ PID

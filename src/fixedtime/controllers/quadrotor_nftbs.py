@@ -90,8 +90,10 @@ __all__ = [
     "NFTBSState",
     "QuadrotorNFTBS",
     "attitude_error",
+    "damping",
     "euler_rate_matrix_inv",
     "h_switch",
+    "local_linear_gains",
     "measurement_state",
     "realisable_virtual_control",
     "rotational_table2",
@@ -136,6 +138,27 @@ def virtual_control(rate_d: ArrayLike, e: ArrayLike, g: LoopGains) -> Array:
     v = lambda a: jnp.asarray(a, dtype=float)  # noqa: E731
     e = jnp.asarray(e)
     return jnp.asarray(rate_d) - v(g.k11) * jnp.tanh(v(g.m1) * e) - v(g.k12) * h_switch(e, g.p)
+
+
+def damping(e2: ArrayLike, g: LoopGains) -> Array:
+    """-(k21 + xi1) tanh(m2 e2) - k22 h(e2): the e2 terms of eq. 17 (eta) / 25 (rho)."""
+    v = lambda a: jnp.asarray(a, dtype=float)  # noqa: E731
+    e2 = jnp.asarray(e2)
+    return -(v(g.k21) + v(g.xi1)) * jnp.tanh(v(g.m2) * e2) - v(g.k22) * h_switch(e2, g.p)
+
+
+def local_linear_gains(g: LoopGains) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """(c1, c2) of the backstepping law that NFTBS reduces to near the origin (1/s).
+
+    tanh(m x) ~ m x and h(x) = x for |x| <= 1, so eq. 14 / 22 give alpha ~ q_d' - c1 e
+    with c1 = k11 m1 + k12, and the e2 terms of eq. 17 / 25 give -c2 e2 with
+    c2 = (k21 + xi1) m2 + k22: the classical backstepping q'' = alpha' - e - c2 e2 of
+    :class:`~fixedtime.controllers.quadrotor_baselines.QuadrotorBackstepping`."""
+    c1 = tuple(float(k * m + k2) for k, m, k2 in zip(g.k11, g.m1, g.k12, strict=True))
+    c2 = tuple(
+        float((k + x) * m + k2) for k, x, m, k2 in zip(g.k21, g.xi1, g.m2, g.k22, strict=True)
+    )
+    return c1, c2
 
 
 def realisable_virtual_control(
@@ -390,7 +413,6 @@ class QuadrotorNFTBS:
         P, ge, gr = self.params, self.eta, self.rho
         g_e3 = P.g * jnp.asarray(_E3)
         on = 1.0 if self.use_observer else 0.0
-        v = lambda a: jnp.asarray(a, dtype=float)  # noqa: E731
         obs_eta, obs_rho = z.obs_eta, z.obs_rho
         if self._implicit:  # correct the observers with this sample (eq. 11, 19)
             ts = self.sample_time
@@ -407,8 +429,7 @@ class QuadrotorNFTBS:
             + (P.k_t / P.m) * y.velocity
             - on * obs_eta.z3
             + sigma_eta
-            - (v(ge.k21) + v(ge.xi1)) * jnp.tanh(v(ge.m2) * e2)
-            - v(ge.k22) * h_switch(e2, ge.p)
+            + damping(e2, ge)
             + z.xi_eta
         )
         u_f, phi_d, theta_d, u_bar = thrust_command(
@@ -425,15 +446,7 @@ class QuadrotorNFTBS:
         e2_rho = y.euler_rates - alpha_rho
         sigma_rho, td_rho = self._td("td_rho", z.td_rho, alpha_rho)
         A_rho, B_rho = rotational_terms(measurement_state(y), P)
-        acc_cmd = (
-            -e_rho
-            - A_rho
-            - on * obs_rho.z3
-            + sigma_rho
-            - (v(gr.k21) + v(gr.xi1)) * jnp.tanh(v(gr.m2) * e2_rho)
-            - v(gr.k22) * h_switch(e2_rho, gr.p)
-            + z.xi_rho
-        )
+        acc_cmd = -e_rho - A_rho - on * obs_rho.z3 + sigma_rho + damping(e2_rho, gr) + z.xi_rho
         tau = P.inertia @ (euler_rate_matrix_inv(y.euler) @ acc_cmd)
         tau_sat = sat(tau, jnp.asarray(P.tau_max))
         dtau = B_rho @ (tau_sat - tau)
