@@ -402,3 +402,18 @@ def test_bad_plant_keys_are_refused():
         uvms.Uvms(disturbance_input="body")
     with pytest.raises(ParameterError, match="input_space must be one of"):
         uvms.Uvms(input_space="joint")
+
+
+@pytest.mark.parametrize("mode", uvms.LINK_ADDED_INERTIA)
+@pytest.mark.parametrize("x", STATES)
+def test_closed_form_derivatives_equal_autodiff(x, mode):
+    p = replace(P, link_added_inertia=mode)
+    q, nu = jnp.asarray(x[:6]), jnp.asarray(x[6:])
+    M, dM = uvms.mass_matrix_and_derivative(p, q[4:6])
+    np.testing.assert_array_equal(M, uvms.mass_matrix(p, q[4:6]))
+    np.testing.assert_allclose(
+        dM, jax.jacfwd(lambda th: uvms.mass_matrix(p, th))(q[4:6]), atol=1e-13
+    )
+    np.testing.assert_allclose(
+        uvms.jacobian_dot_nu(p, q, nu), uvms.jacobian_dot_nu_autodiff(p, q, nu), atol=1e-13
+    )

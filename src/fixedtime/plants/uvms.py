@@ -25,8 +25,8 @@ Dynamics, L39: M(theta) nu' + C(nu) nu + D(nu) nu + g = tau + tau_ext with
 * C(nu) nu = M'(theta, theta') nu + c(nu, theta),
   c = [-r p_v, r p_u, 0, u p_v - v p_u, -dT/dtheta1, -dT/dtheta2], p = M nu: Kirchhoff's
   equations for the vehicle (a Lie subgroup of SE(3), so the roll/pitch constraint moments
-  do no work) and Lagrange's for the joints; dM/dtheta by forward-mode autodiff of the
-  closed-form M(theta);
+  do no work) and Lagrange's for the joints; dM/dtheta in closed form (held against
+  forward-mode autodiff of M(theta) in the tests; AD in the loop cost 5x the step time);
 * D(nu) nu = [(X_u + X_uu |u|) u, ..., (N_r + N_rr |r|) r, d_j1 theta1', d_j2 theta2'];
 * g = [0, 0, W - B, 0, 0, 0] (z up: the net weight W - B pulls along -z; default neutral).
 
@@ -119,6 +119,18 @@ def _f(x: object) -> Array:
     return jnp.asarray(x, dtype=jnp.float64)
 
 
+# Small products written element-wise: inside a scan XLA fuses them into a few loop
+# kernels, where a dot_general is one library call each (they dominated the step time).
+def mv(A: Array, x: Array) -> Array:
+    """A @ x for a small matrix, element-wise."""
+    return jnp.sum(A * x[None, :], -1)
+
+
+def mm(A: Array, B: Array) -> Array:
+    """A @ B for small matrices, element-wise."""
+    return jnp.sum(A[:, :, None] * B[None, :, :], 1)
+
+
 def rotation(psi: Array) -> Array:
     """R_z(psi): {B} to {E} (yaw only; roll = pitch = 0, L32)."""
     c, s = jnp.cos(psi), jnp.sin(psi)
@@ -164,14 +176,14 @@ def end_effector_body(p: UvmsParams, th: Array) -> Array:
 def forward_kinematics(p: UvmsParams, q: Array) -> Array:
     """eta = h(q) = [p_v + R(psi) r_ee^B(theta), psi, theta1, theta2] (L32, L133)."""
     q = _f(q)
-    ee = q[:3] + rotation(q[3]) @ end_effector_body(p, q[4:6])
+    ee = q[:3] + mv(rotation(q[3]), end_effector_body(p, q[4:6]))
     return jnp.concatenate([ee, q[3:6]])
 
 
 def inverse_kinematics(p: UvmsParams, eta: Array) -> Array:
     """q = h^-1(eta): theta = eta[4:6], psi = eta[3], p_v = eta[:3] - R(psi) r_ee^B(theta)."""
     eta = _f(eta)
-    pv = eta[:3] - rotation(eta[3]) @ end_effector_body(p, eta[4:6])
+    pv = eta[:3] - mv(rotation(eta[3]), end_effector_body(p, eta[4:6]))
     return jnp.concatenate([pv, eta[3:6]])
 
 
@@ -185,7 +197,7 @@ def jacobian(p: UvmsParams, q: Array) -> Array:
     q = _f(q)
     R = rotation(q[3])
     r_ee, J_arm = _arm_points(p, q[4:6])[2]
-    top = R @ jnp.concatenate([jnp.eye(3), _ez_cross(r_ee)[:, None], J_arm], 1)
+    top = mm(R, jnp.concatenate([jnp.eye(3), _ez_cross(r_ee)[:, None], J_arm], 1))
     bottom = jnp.concatenate([jnp.zeros((3, 3)), jnp.eye(3)], 1)
     return jnp.concatenate([top, bottom], 0)
 
@@ -202,25 +214,43 @@ def jacobian_inverse(p: UvmsParams, q: Array) -> Array:
 
 def q_dot(q: Array, nu: Array) -> Array:
     """q' = [R(psi) [u, v, w], r, theta'] (L35, plant coordinates)."""
-    return jnp.concatenate([rotation(q[3]) @ nu[:3], nu[3:6]])
+    return jnp.concatenate([mv(rotation(q[3]), nu[:3]), nu[3:6]])
 
 
 def jacobian_dot_nu(p: UvmsParams, q: Array, nu: Array) -> Array:
-    """J'(eta, eta') nu: one forward-mode JVP of q -> J(q) nu along q' (nu held)."""
-    return jax.jvp(lambda qq: jacobian(p, qq) @ nu, (q,), (q_dot(q, nu),))[1]
+    """J'(eta, eta') nu in closed form: with w = [u, v, w] + r e_z x r_ee + J_arm theta',
+    d/dt (R w) at fixed nu is R (r e_z x w + r e_z x J_arm theta' + J_arm' theta').
+    Equal to :func:`jacobian_dot_nu_autodiff` (tested)."""
+    q, nu = _f(q), _f(nu)
+    l1, l2 = _f(p.link_lengths[0]), _f(p.link_lengths[1])
+    th, thd = q[4:6], nu[4:6]
+    r_ee, J_arm = _arm_points(p, th)[2]
+    Jth = mv(J_arm, thd)
+    w = nu[:3] + nu[3] * _ez_cross(r_ee) + Jth
+    a1, a12 = thd[0] ** 2, (thd[0] + thd[1]) ** 2
+    c1, s1 = jnp.cos(th[0]), jnp.sin(th[0])
+    c12, s12 = jnp.cos(th[0] + th[1]), jnp.sin(th[0] + th[1])
+    Jd_th = jnp.stack([-l1 * c1 * a1 - l2 * c12 * a12, -l1 * s1 * a1 - l2 * s12 * a12, 0 * c1])
+    top = mv(rotation(q[3]), nu[3] * _ez_cross(w + Jth) + Jd_th)
+    return jnp.concatenate([top, jnp.zeros(3)])
+
+
+def jacobian_dot_nu_autodiff(p: UvmsParams, q: Array, nu: Array) -> Array:
+    """J' nu as one forward-mode JVP of q -> J(q) nu along q' (nu held): the reference."""
+    return jax.jvp(lambda qq: mv(jacobian(p, qq), nu), (q,), (q_dot(q, nu),))[1]
 
 
 def task_state(p: UvmsParams, x: Array) -> tuple[Array, Array]:
     """(eta, eta') from the plant state x = [q, nu]."""
     q, nu = x[:6], x[6:]
-    return forward_kinematics(p, q), jacobian(p, q) @ nu
+    return forward_kinematics(p, q), mv(jacobian(p, q), nu)
 
 
 def initial_state(p: UvmsParams, eta0: Array, eta_dot0: Array | None = None) -> Array:
     """x0 = [q0, nu0] from task coordinates: q0 = h^-1(eta0), nu0 = J^-1 eta0'."""
     q0 = inverse_kinematics(p, eta0)
     ed = jnp.zeros(6) if eta_dot0 is None else _f(eta_dot0)
-    return jnp.concatenate([q0, jacobian_inverse(p, q0) @ ed])
+    return jnp.concatenate([q0, mv(jacobian_inverse(p, q0), ed)])
 
 
 # -------------------------------------------------------------------------------- inertia
@@ -255,15 +285,49 @@ def mass_matrix(p: UvmsParams, theta: Array) -> Array:
     vehicle = jnp.concatenate(
         [jnp.full(3, _f(p.m_vehicle)) + A[:3], (_f(p.I_vehicle) + A[3])[None], joint_added]
     )
-    links = m1 * L1.T @ L1 + m2 * L2.T @ L2
-    links = 0.5 * (links + links.T)  # exactly symmetric (XLA's products need not be)
-    return jnp.diag(vehicle) + links + I1 * jnp.outer(w1, w1) + I2 * jnp.outer(w2, w2)
+    gram = lambda L: jnp.sum(L[:, :, None] * L[:, None, :], 0)  # noqa: E731  L^T L
+    rot = I1 * w1[:, None] * w1[None, :] + I2 * w2[:, None] * w2[None, :]
+    return jnp.diag(vehicle) + m1 * gram(L1) + m2 * gram(L2) + rot
+
+
+def _arm_hessians(p: UvmsParams, th: Array) -> tuple[Array, Array]:
+    """d J_ci / d theta for the two link COMs: (3, 2, 2) each, H[:, j, k] = d J[:, j] / d th_k."""
+    l1 = _f(p.link_lengths[0])
+    a1, a2 = _f(p.link_com[0]), _f(p.link_com[1])
+    c1, s1 = jnp.cos(th[0]), jnp.sin(th[0])
+    c12, s12 = jnp.cos(th[0] + th[1]), jnp.sin(th[0] + th[1])
+    z = jnp.zeros_like(c1)
+    h1 = jnp.stack([-a1 * c1, -a1 * s1, z])
+    H1 = jnp.stack([jnp.stack([h1, 0 * h1], -1), jnp.stack([0 * h1, 0 * h1], -1)], -2)
+    g = jnp.stack([-a2 * c12, -a2 * s12, z])
+    h00 = jnp.stack([-l1 * c1, -l1 * s1, z]) + g
+    H2 = jnp.stack([jnp.stack([h00, g], -1), jnp.stack([g, g], -1)], -2)
+    return H1, H2
+
+
+def mass_matrix_and_derivative(p: UvmsParams, theta: Array) -> tuple[Array, Array]:
+    """(M(theta), dM/dtheta (6, 6, 2)) in closed form: d(L^T L) = dL^T L + L^T dL with
+    dL_k = [0 | e_z x J_c[:, k] | dJ_c / d theta_k]. Equal to AD of :func:`mass_matrix`."""
+    th = _f(theta)
+    (rc1, J1), (rc2, J2), _ = _arm_points(p, th)
+    H1, H2 = _arm_hessians(p, th)
+    m1, m2 = _f(p.m_links[0]), _f(p.m_links[1])
+
+    def d_gram(rc: Array, Jc: Array, Hc: Array) -> Array:
+        L = jnp.concatenate([jnp.eye(3), _ez_cross(rc)[:, None], Jc], 1)  # (3, 6)
+        ezJ = jnp.stack([-Jc[1], Jc[0], jnp.zeros_like(Jc[0])])  # (3, 2): e_z x J[:, k]
+        dL = jnp.concatenate([jnp.zeros((3, 3, 2)), ezJ[:, None, :], Hc], 1)  # (3, 6, 2)
+        half = jnp.sum(dL[:, :, None, :] * L[:, None, :, None], 0)  # dL^T L
+        return half + jnp.swapaxes(half, 0, 1)
+
+    dM = m1 * d_gram(rc1, J1, H1) + m2 * d_gram(rc2, J2, H2)
+    return mass_matrix(p, th), dM
 
 
 def kinetic_energy(p: UvmsParams, x: Array) -> Array:
     """T = 1/2 nu^T M(theta) nu (J), bodies plus fluid (added mass)."""
     nu = x[6:]
-    return 0.5 * nu @ mass_matrix(p, x[4:6]) @ nu
+    return 0.5 * jnp.sum(nu * mv(mass_matrix(p, x[4:6]), nu))
 
 
 def inertial_impulse(p: UvmsParams, x: Array) -> tuple[Array, Array]:
@@ -271,8 +335,8 @@ def inertial_impulse(p: UvmsParams, x: Array) -> tuple[Array, Array]:
     through its origin, p_r + (x_v P_y - y_v P_x); p = M nu (bodies plus fluid, Kirchhoff).
     Both are conserved with tau = 0, no damping and g = 0."""
     q, nu = x[:6], x[6:]
-    pm = mass_matrix(p, q[4:6]) @ nu
-    P = rotation(q[3]) @ pm[:3]
+    pm = mv(mass_matrix(p, q[4:6]), nu)
+    P = mv(rotation(q[3]), pm[:3])
     return P, pm[3] + q[0] * P[1] - q[1] * P[0]
 
 
@@ -281,13 +345,13 @@ def inertial_impulse(p: UvmsParams, x: Array) -> tuple[Array, Array]:
 
 def inertial_bias(p: UvmsParams, theta: Array, nu: Array) -> tuple[Array, Array]:
     """(M, C(nu) nu): C nu = M' nu + c with c = [-r p_v, r p_u, 0, u p_v - v p_u,
-    -dT/dtheta1, -dT/dtheta2] (Kirchhoff + Lagrange; dM/dtheta by forward-mode AD)."""
-    M = mass_matrix(p, theta)
-    dM_dth = jax.jacfwd(lambda th: mass_matrix(p, th))(theta)  # (6, 6, 2)
-    pm = M @ nu
+    -dT/dtheta1, -dT/dtheta2] (Kirchhoff + Lagrange; dM/dtheta closed form, tested against
+    forward-mode AD of M)."""
+    M, dM_dth = mass_matrix_and_derivative(p, theta)  # dM_dth: (6, 6, 2)
+    pm = mv(M, nu)
     u, v, r = nu[0], nu[1], nu[3]
-    dMnu = jnp.einsum("ij,j->i", dM_dth @ nu[4:6], nu)  # M'(theta, theta') nu
-    dT = 0.5 * jnp.einsum("i,ijk,j->k", nu, dM_dth, nu)  # dT/dtheta
+    dMnu = jnp.sum(jnp.sum(dM_dth * nu[4:6], -1) * nu, -1)  # M'(theta, theta') nu
+    dT = 0.5 * jnp.sum(dM_dth * (nu[:, None, None] * nu[None, :, None]), (0, 1))  # dT/dtheta
     c = jnp.stack([-r * pm[1], r * pm[0], jnp.zeros_like(r), u * pm[1] - v * pm[0], -dT[0], -dT[1]])
     return M, dMnu + c
 
@@ -333,12 +397,17 @@ def task_terms(p: UvmsParams, q: Array, nu: Array) -> TaskTerms:
 def task_torque(terms: TaskTerms, a: Array) -> Array:
     """tau = G^-1 (a - F) = M J^-1 (a - J' nu) + b: the body-frame tau giving eta'' = a
     (= J^T (M_eta a + h_eta))."""
-    return terms.M @ (terms.Jinv @ (a - terms.Jdot_nu)) + terms.b
+    return mv(terms.M, mv(terms.Jinv, a - terms.Jdot_nu)) + terms.b
+
+
+def apply_G(terms: TaskTerms, f: Array) -> Array:
+    """G f = J M^-1 f (L51)."""
+    return mv(terms.J, solve_spd(terms.M, f))
 
 
 def task_acceleration(terms: TaskTerms, tau: Array) -> Array:
     """F + G tau = J M^-1 (tau - b) + J' nu (L50-L51)."""
-    return terms.J @ solve_spd(terms.M, tau - terms.b) + terms.Jdot_nu
+    return apply_G(terms, tau - terms.b) + terms.Jdot_nu
 
 
 def task_model(p: UvmsParams, q: Array, nu: Array) -> tuple[Array, Array]:
@@ -425,7 +494,7 @@ class Uvms:
         """tau from the block input (identity, or J^T tau_eta)."""
         if self.input_space == "body":
             return u
-        return jacobian(self.params, x[:6]).T @ u
+        return mv(jacobian(self.params, x[:6]).T, u)
 
     def dynamics(self, t: Array, x: Array, u: Array, w: Array) -> Array:
         """x' = [q', nu'], nu' = M^-1 (tau - b) + J^-1 d (task) or M^-1 (tau + d - b)."""
@@ -435,7 +504,7 @@ class Uvms:
         tau = self.body_input(x, u)
         w = _f(w)
         if self.disturbance_input == "task":
-            nud = solve_spd(M, tau - b) + jacobian_inverse(p, q) @ w
+            nud = solve_spd(M, tau - b) + mv(jacobian_inverse(p, q), w)
         else:
             nud = solve_spd(M, tau + w - b)
         return jnp.concatenate([q_dot(q, nu), nud])
@@ -446,8 +515,8 @@ class Uvms:
         q = x[:6]
         w = _f(w)
         if self.disturbance_input == "task":
-            return w, mass_matrix(p, q[4:6]) @ (jacobian_inverse(p, q) @ w)
-        return jacobian(p, q) @ solve_spd(mass_matrix(p, q[4:6]), w), w
+            return w, mv(mass_matrix(p, q[4:6]), mv(jacobian_inverse(p, q), w))
+        return mv(jacobian(p, q), solve_spd(mass_matrix(p, q[4:6]), w)), w
 
     def measure(self, t: Array, x: Array, w: Array) -> UvmsMeasurement:
         eta, eta_dot = task_state(self.params, x)
