@@ -49,6 +49,7 @@ def runs() -> dict[str, TrialRun]:
     out = {
         "nsft": TrialRun(_ds(t, e=e_ns, u=u), _values("nsft")),
         "tsm": TrialRun(_ds(t, e=e_tsm, u=u), _values("tsm")),
+        "tsm-fair": TrialRun(_ds(t, e=e_tsm, u=u), _values("tsm-fair")),
         # S reaches 1e-3 at 0.069 s (< the printed T1 = 0.077 s)
         "theorem": TrialRun(
             _ds(t, e=e_ns, s=np.outer(np.exp(-t / 0.01), [1.0, -1.0])), _values("theorem")
@@ -156,3 +157,23 @@ def test_start_on_manifold_puts_s_at_zero_with_e1_outside_theta():
     assert abs(e0[0]) > v["nsft.theta"]
     with pytest.raises(ValueError, match="start_on_manifold"):
         prepare("arm-admittance/fig2", "tsm", {"start_on_manifold": True})
+
+
+def test_chattering_table_in_closed_form(runs):
+    """A bang-bang torque at +-50 N m switching at 10 Hz after 1 s: 100 % at the limit,
+    20 sign changes per second, TV = 100 N m per switch; a constant torque: all zero."""
+    t = runs["tsm"].dataset.time.values
+    bang = 50.0 * np.sign(np.sin(2 * np.pi * 10 * t + 0.1))[:, None] * np.ones((1, 2))
+    got = {
+        "nsft": perturb(
+            runs["nsft"],
+            u_applied=xr.DataArray(np.full((len(t), 2), 7.0), dims=("time", "u_component")),
+        ),
+        "tsm": perturb(runs["tsm"], u_applied=xr.DataArray(bang, dims=("time", "u_component"))),
+    }
+    table = arm.chattering_table(got, {"nsft": "NS", "tsm": "TSM"}).set_index("controller")
+    assert table.loc["NS"].iloc[:3].tolist() == [0.0, 0.0, 0.0]
+    assert table.loc["TSM", "time at the limit [%]"] == pytest.approx(100.0)
+    assert table.loc["TSM", "sign changes of u [1/s]"] == pytest.approx(20.0, rel=0.01)
+    tv = table.loc["TSM"].iloc[0]
+    assert tv == pytest.approx(2 * 80 * 100.0, rel=0.01)  # 2 joints x 80 switches in 4 s

@@ -20,7 +20,13 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from fixedtime.analysis.metrics import iae, settling_time  # noqa: E402
+from fixedtime.analysis.metrics import (  # noqa: E402
+    fraction_at_limit,
+    iae,
+    settling_time,
+    sign_changes_per_second,
+    total_variation,
+)
 from fixedtime.core.fixed_time import ArmT1, ArmT2  # noqa: E402
 from fixedtime.plants.arm2 import ArmParams, gravity_vector, mass_matrix  # noqa: E402
 from fixedtime.report.claims import (  # noqa: E402
@@ -51,15 +57,15 @@ def _save(fig: plt.Figure, path: Path) -> Path:
 
 
 def figure2(runs: dict[str, xr.Dataset], path: Path) -> Path:
-    """Fig. 2: angle tracking errors of the two controllers."""
+    """Fig. 2: angle tracking errors of the NS controller and the TSMs."""
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    labels = {"nsft": "NS (fixed-time)", "tsm": "TSM", "tsm-fair": "TSM (tuned)"}
+    labels = {"nsft": "NS (fixed-time)", "tsm": "TSM (sign)", "tsm-fair": "TSM (tuned)"}
     for i, (name, ds) in enumerate(runs.items()):
         for j, ax in enumerate(axes):
             ax.plot(
                 ds.time,
                 ds.e.isel(e_component=j),
-                ("-", "--")[i % 2],
+                ("-", "--", ":")[i % 3],
                 label=f"e{j + 1}_{labels.get(name, name)}",
             )
             ax.set_ylabel(f"e{j + 1} [rad]")
@@ -695,8 +701,17 @@ RUNS: dict[str, tuple[RunSpec, str]] = {
         "fig3-5-start-desired/nsft-rbf",
     ),
 }
-TSMS = {"tsm": "TSM"}  # Fig. 2 baselines: run name -> label
-SPREAD_RUNS = ("nsft", "tsm", "theorem", "manifold")  # re-run over the claims distribution
+# The TSM tuned with the stated procedure (docs/assumptions.md, "TSM tuned"): beta = 24
+# matches the NSFT's sliding-phase rate; over K in {20, 40, 80} rad/s^2 x Phi in {0.005,
+# 0.02, 0.05} rad with sw = sat(s / Phi), the fastest settling of |e| into 1e-3 rad within
+# the NSFT's own chattering after 1 s (TV <= 1 N m, no time at the limit, no sign change).
+TSM_TUNED = {"tsm.switching": "sat", "tsm.Phi": 0.02, "tsm.K": (80.0, 80.0)}
+RUNS["tsm-fair"] = (RunSpec(FIG2, "tsm", TSM_TUNED), "fig2/tsm-tuned")
+# Fig. 2 baselines: run name -> label; the first (the tuned TSM) is the headline, the
+# paper-style sign(s) TSM of ref. [9] is decided beside it
+TSMS = {"tsm-fair": "TSM (tuned)", "tsm": "TSM (sign)"}
+SPREAD_RUNS = ("nsft", "tsm-fair", "tsm", "theorem", "manifold")  # re-run over the spread
+CHATTER_FROM = 1.0  # s: chattering measured after the transient (both settle into 1e-2 rad)
 N_BASE = len(RUNS)
 N_RUNS = N_BASE + len(SPREAD_RUNS)  # the progress total with --claims-trials > 0 (default)
 
@@ -722,6 +737,30 @@ def settling_table(runs: Mapping[str, Run], labels: Mapping[str, str]) -> pd.Dat
                 row[f"{label} settling [s]"] = b
                 row[f"{label} / NS"] = _ratio(b, ns[sig])
             rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def chattering_table(runs: Mapping[str, Run], labels: Mapping[str, str]) -> pd.DataFrame:
+    """Chattering of each Fig. 2 controller's applied torque after :data:`CHATTER_FROM`:
+    total variation, fraction of time at the limit, sign changes per second (worst joint)."""
+    rows = []
+    for name, label in labels.items():
+        r = runs[name]
+        u, limit = r.dataset.u_applied, float(r.values["torque_limit"])
+        rows.append(
+            {
+                "controller": label,
+                f"TV of u after {CHATTER_FROM:g} s [N m]": float(
+                    total_variation(u, t_start=CHATTER_FROM).sum()
+                ),
+                "time at the limit [%]": 100
+                * float(fraction_at_limit(u, limit, t_start=CHATTER_FROM).max()),
+                "sign changes of u [1/s]": float(
+                    sign_changes_per_second(u, t_start=CHATTER_FROM).max()
+                ),
+                "peak |u| [N m]": float(np.abs(u).max()),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -753,6 +792,7 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
         "fig5.png": figure5(ds, float(inter.values["torque_limit"]), out / "fig5.png"),
     }
     settle_table = settling_table(got, TSMS)
+    chatter_table = chattering_table(got, fig2_names)
     inter_checks = interaction_checks(inter.values)
     c3 = [c.decide({"inter": inter}) for c in inter_checks]
     c3_alt = [c.decide({"inter": alt}) for c in interaction_checks(alt.values)]
@@ -796,6 +836,7 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
     )
     claims_frame(claims).to_csv(out / "claims.csv", index=False)
     settle_table.to_csv(out / "fig2_settling.csv", index=False)
+    chatter_table.to_csv(out / "fig2_chattering.csv", index=False)
     inter_table.to_csv(out / "fig3-5_numbers.csv", index=False)
 
     runs.stage("reporting", "report.md, report.html")
@@ -803,7 +844,7 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
         "Reproduction: Non-singular fixed-time SMC for manipulators with admittance", nav=INDEX_NAV
     )
     doc.text(
-        f"Paper: {PAPER}. Scenarios arm-admittance/fig2 (controllers nsft, tsm) and "
+        f"Paper: {PAPER}. Scenarios arm-admittance/fig2 (controllers nsft, tsm twice) and "
         "arm-admittance/fig3-5 (controller nsft-rbf). The paper prints no numbers for "
         "its simulations: each claim is stated in its words, read as the rule its row gives, "
         "and decided by our measurement. Gap-filling choices: docs/assumptions.md."
@@ -822,6 +863,16 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
     doc.heading("Fig. 2: comparison study")
     doc.image("fig2.png", "Fig. 2: angle tracking errors, NS fixed-time vs TSM")
     doc.table(settle_table)
+    doc.text(
+        "Two TSMs: 'TSM (sign)' is the law of ref. [9] with sign(s), our gains (beta = 24, "
+        "K = 20); sign(s) makes it bang-bang once s reaches 0 (the table below). 'TSM (tuned)' "
+        "is the same law with the boundary layer sat(s / Phi), its K and Phi chosen by a "
+        "stated grid search within the NSFT's own chattering (docs/assumptions.md); it is "
+        "the headline baseline, and every comparative claim is decided against both. "
+        "Settling times of a chattering controller and of a smooth one are not the same "
+        "achievement: read them with the chattering columns."
+    )
+    doc.table(chatter_table)
     doc.heading("Theorem 1 on the comparison study")
     doc.text(
         "The controller without the torque limit (the theorem assumes none) and with the "

@@ -116,6 +116,16 @@ TSM_KEYS: dict[str, Param] = {
         _T.beta, "", "our choice (docs/assumptions.md)", "s = e + sig^(p/q)(e')/beta", positive()
     ),
     "K": Param(_T.K, "rad/s^2", "our choice (docs/assumptions.md)", "switching gain", _GAIN2()),
+    "switching": Param(
+        "sign",
+        "",
+        "Feng, Yu & Man 2002 (sign); sat: our choice (docs/assumptions.md)",
+        "sw(s): sign(s), or the boundary layer sat(s / Phi)",
+        choice("sign", "sat"),
+    ),
+    "Phi": Param(
+        0.05, "rad", "our choice (docs/assumptions.md)", "boundary-layer width (sat)", positive()
+    ),
 }
 
 
@@ -140,7 +150,8 @@ def _build_nsft_rbf(v: Mapping[str, Any], ctx: Mapping[str, Any]) -> ArmNSFT:
 
 def _build_tsm(v: Mapping[str, Any], ctx: Mapping[str, Any]) -> ArmTSM:
     gains = TSMGains(p=v["p"], q=v["q"], beta=v["beta"], K=tuple(v["K"]))
-    return ArmTSM(gains=gains, model=TrueArmModel(params=ctx["model"]))
+    model = TrueArmModel(params=ctx["model"])
+    return ArmTSM(gains=gains, model=model, switching=v["switching"], Phi=float(v["Phi"]))
 
 
 register_controller(
