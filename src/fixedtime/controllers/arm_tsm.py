@@ -31,6 +31,8 @@ the per-joint reaching condition would not follow.
 
 The model is the same source as the NSFT's (:class:`~.arm_nsft.TrueArmModel`, optionally
 scaled); the RBF source is not offered here, since eq. 28 is derived for the NSFT's S.
+The surface, equivalent acceleration and switching term are the plant-agnostic
+:mod:`fixedtime.controllers.tsm` (shared with the UVMS baseline).
 """
 
 from __future__ import annotations
@@ -41,52 +43,23 @@ import jax.numpy as jnp
 from jax import Array
 
 from fixedtime.controllers.arm_nsft import TrueArmModel
+from fixedtime.controllers.tsm import (
+    TSMGains,
+    switching_function,
+    tsm_equivalent_acceleration,
+    tsm_reaching_rate,
+    tsm_surface,
+    tsm_switch,
+)
 from fixedtime.core.blocks import SignalInfo
-from fixedtime.core.functions import abs_pow, sat_boundary_layer, sig
 from fixedtime.core.pytree import pytree_dataclass, static_field
-from fixedtime.core.validate import nonnegative, odd_positive_integer, positive, require
+from fixedtime.core.validate import require
 from fixedtime.plants.arm2 import ArmMeasurement
 from fixedtime.references.joint import JointReference
 
 __all__ = ["ArmTSM", "TSMGains", "tsm_surface", "tsm_reaching_rate"]
 
 _SRC = "Feng, Yu & Man 2002 (arm paper ref. [9])"
-
-
-@pytree_dataclass
-class TSMGains:
-    """Gains of the NTSM baseline; none are given by the arm paper (see assumptions)."""
-
-    # p, q: the Feng-Yu-Man example (p/q = 5/3); positive odd, 1 < p/q < 2
-    p: int = static_field(default=5)
-    q: int = static_field(default=3)
-    # beta: on s = 0, e' = -(beta e)^(q/p); beta = 24 gives |e'| = 4.4 rad/s at |e| = 0.5 rad,
-    # the NSFT's sliding-phase rate K1 h(0.5) + K2 0.5^alpha there (eq. 36), so both
-    # manifolds are equally fast at the comparison study's largest initial error
-    beta: float = 24.0
-    # K (rad/s^2): switching acceleration, chosen for the same peak-torque scale: in the
-    # Sec. IV-A run (exact model, dt = 1 ms, no saturation) K = 20 gives a peak |tau|_inf of
-    # about 125 N m (reached when s first hits 0 and sign(s) starts switching), the NSFT's
-    # being 160 N m at t = 0; both are above, and clipped by, the same 50 N m limit
-    K: tuple[float, ...] = (20.0, 20.0)
-
-    def __post_init__(self) -> None:
-        odd_positive_integer("p", self.p, _SRC)
-        odd_positive_integer("q", self.q, _SRC)
-        r = int(self.p) / int(self.q)
-        require(1.0 < r < 2.0, "p/q", f"lie in (1, 2) (got {self.p}/{self.q})", _SRC)
-        positive("beta", self.beta, _SRC)
-        nonnegative("K", self.K, f"{_SRC} (reaching needs K_i > |(M^-1 d)_i|)")
-
-
-def tsm_surface(g: TSMGains, e: Array, edot: Array) -> Array:
-    """s = e + beta^-1 sig^(p/q)(e'), e = q - q_r."""
-    return e + sig(edot, g.p / g.q) / g.beta
-
-
-def tsm_reaching_rate(g: TSMGains, edot: Array) -> Array:
-    """beta^-1 (p/q) |e'|^(p/q-1): the factor of the reaching law (module docstring)."""
-    return (g.p / g.q) * abs_pow(edot, g.p / g.q - 1.0) / g.beta
 
 
 @pytree_dataclass
@@ -108,8 +81,7 @@ class ArmTSM:
 
     def __post_init__(self) -> None:
         require(len(tuple(self.gains.K)) == 2, "K", "have 2 entries (2-link arm)", _SRC)
-        ok = self.switching in ("sign", "sat")
-        require(ok, "switching", f"be 'sign' or 'sat' (got {self.switching!r})", _SRC)
+        switching_function(self.switching, self.Phi)  # refuses an unknown kind
         require(float(self.Phi) > 0, "Phi", f"be > 0 (got {self.Phi})", "boundary layer")
 
     def init(self, t0: Array, y0: ArmMeasurement, ref0: JointReference) -> tuple:
@@ -123,9 +95,8 @@ class ArmTSM:
         edot = jnp.asarray(y.qdot) - jnp.asarray(ref.qdot)
         s = tsm_surface(g, e, edot)
         M, C, G, _ = self.model.terms((), y.q, y.qdot)
-        sw = jnp.sign(s) if self.switching == "sign" else sat_boundary_layer(s, self.Phi)
-        switch = -M @ (jnp.asarray(g.K) * sw)
-        a = jnp.asarray(ref.qddot) - g.beta * (g.q / g.p) * sig(edot, 2.0 - g.p / g.q)
+        switch = tsm_switch(g, M, switching_function(self.switching, self.Phi)(s))
+        a = tsm_equivalent_acceleration(g, edot, jnp.asarray(ref.qddot))
         tau = M @ a + C @ y.qdot + G - y.tau_e + switch
         return tau, {"s": s, "e_manifold": e, "tau_switch": switch}
 
