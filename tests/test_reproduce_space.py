@@ -17,7 +17,7 @@ def reproduced(tmp_path_factory):
     from fixedtime.report.space_manipulator import reproduce
 
     out = tmp_path_factory.mktemp("space")
-    return reproduce(out), out
+    return reproduce(out, claims_trials=2), out
 
 
 def test_registered():
@@ -39,7 +39,52 @@ def test_every_figure_and_table_is_written(reproduced):
     assert iae[("q1", "ANFTSMC")] == 0.1280
     text = (out / "report.md").read_text()
     assert "Table 4" in text and "Table 6" in text and "Ref. [43]" in text
-    assert len(summary.claims) >= 12
+    assert len(summary.claims) == 19
+    assert "holds over trials [%]" in text and "NOT A BOUND (as printed)" in text
+    assert "sign changes [1/s]" in text
+    assert (out / "tables4-6_chattering.csv").exists() and (out / "fig7_variants.csv").exists()
+
+
+def test_every_held_claim_flips_when_broken_on_the_real_runs(reproduced):
+    """Mutation test on the reproduction's own runs (replayed, not re-simulated)."""
+    from fixedtime.report.claims import mutation_flips
+    from fixedtime.report.runs import Runs
+    from fixedtime.report.space_claims import all_checks
+    from fixedtime.report.space_manipulator import paper_runs
+
+    summary, out = reproduced
+    named = paper_runs(out, Runs("space-manipulator", "replay"))
+    held = 0
+    for check, claim in zip(all_checks(), summary.claims, strict=True):
+        assert check.claim == claim.claim
+        if claim.holds:
+            assert mutation_flips(check, named) == (True, False), check.claim
+            held += 1
+    assert held >= 10
+
+
+def test_spread_claims_carry_a_fraction_over_the_trials(reproduced):
+    from fixedtime.report.space_claims import all_checks
+
+    summary, _ = reproduced
+    for check, claim in zip(all_checks(), summary.claims, strict=True):
+        assert (claim.trials == 2) == check.spread, claim.claim
+        if check.spread:
+            assert 0 <= claim.fraction <= 1 and claim.ci is not None
+
+
+def test_about_1_2_s_fails_honestly_and_fig7_shows_the_ured_lag(reproduced):
+    summary, out = reproduced
+    c = next(c for c in summary.claims if "about 1.2 s" in c.claim)
+    assert c.holds is False and 1.5 < c.ours < 1.9  # 1.67 s: outside 1.2 s +-25 %
+    f7 = pd.read_csv(out / "fig7_variants.csv").set_index("DOBFTSMC variant")
+    paper = f7.iloc[0]
+    assert paper["outside the band after it"] != "never"
+    exact = f7.loc["y_d' exact"]
+    assert (
+        exact["max ||f_true - f_hat|| on t in [0.45, 0.8] s [rad/s^2]"]
+        < paper["max ||f_true - f_hat|| on t in [0.45, 0.8] s [rad/s^2]"]
+    )
 
 
 def test_observer_settles_before_every_T_d(reproduced):

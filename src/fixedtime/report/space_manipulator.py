@@ -22,41 +22,52 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from fixedtime.analysis.metrics import settling_time  # noqa: E402
+from fixedtime.analysis.metrics import (  # noqa: E402
+    fraction_at_limit,
+    settling_time,
+    sign_changes_per_second,
+    total_variation,
+)
 from fixedtime.observers.predefined_time_observer import StandaloneObserver  # noqa: E402
+from fixedtime.report.claims import Claim, TrialRun, claims_frame  # noqa: E402
 from fixedtime.report.document import INDEX_NAV, Document  # noqa: E402
-from fixedtime.report.reproduce import Claim, Summary, claims_frame  # noqa: E402
+from fixedtime.report.reproduce import Summary  # noqa: E402
 from fixedtime.report.runs import Runs  # noqa: E402
+from fixedtime.report.space_claims import (  # noqa: E402
+    CONTROLLERS,
+    LABELS,
+    OBS_BANDS,
+    PRINTED,
+    PUBLISHED,
+    TRACK_BANDS,
+    all_checks,
+    arm,
+    early_late,
+    joint_metric,
+    mc_final,
+    mc_observer,
+    norm_settle,
+    observer_settling,
+    observer_times,
+    reaching_regimes,
+    track_time,
+)
+from fixedtime.report.spread import RunSpec, decide_over  # noqa: E402
 from fixedtime.scenarios import space_manipulator as sc  # noqa: E402
 from fixedtime.scenarios.registry import resolve  # noqa: E402
 
 PAPER = "space-manipulator-dobftsmc"
-CONTROLLERS = ("dobftsmc", "ftsmc", "anftsmc")
-LABELS = {"dobftsmc": "DOBFTSMC", "ftsmc": "FTSMC", "anftsmc": "ANFTSMC"}
-TRACK_BANDS = (1e-2, 1e-3)  # rad
-OBS_BANDS = (1e-3, 1e-4)  # observer |e_d| bands
 MC_TRIALS = 30  # Sec. 4.3
-
-# Tables 4-6 as printed (columns DOBFTSMC, FTSMC, "ANTSMC" = ANFTSMC), joints q1..q7
-PUBLISHED: dict[str, dict[str, tuple[float, ...]]] = {
-    "IAE": {
-        "dobftsmc": (0.1153, 0.0730, 0.0988, 0.1556, 0.0909, 0.1469, 0.1045),
-        "ftsmc": (0.1351, 0.0755, 0.1023, 0.1627, 0.1063, 0.1528, 0.1059),
-        "anftsmc": (0.1280, 0.0754, 0.0997, 0.1606, 0.0951, 0.1513, 0.1095),
-    },
-    "ITAE": {
-        "dobftsmc": (0.0099, 0.0049, 0.0075, 0.0152, 0.0068, 0.0139, 0.0082),
-        "ftsmc": (0.0294, 0.0073, 0.0112, 0.0239, 0.0211, 0.0216, 0.0107),
-        "anftsmc": (0.0229, 0.0073, 0.0094, 0.0219, 0.0113, 0.0202, 0.0136),
-    },
-    "EC": {
-        "dobftsmc": (1283.6, 386.1, 170.0, 47.9, 71.4, 16.3, 0.7),
-        "ftsmc": (1311.5, 571.2, 269.4, 86.4, 76.3, 18.1, 1.6),
-        "anftsmc": (1511.0, 671.5, 317.1, 102.6, 80.3, 18.7, 1.8),
-    },
-}
 TABLE_OF = {"IAE": ("Table 4", "iae", "rad s"), "ITAE": ("Table 5", "itae", "rad s^2"),
             "EC": ("Table 6", "energy", "N^2 m^2 s")}  # fmt: skip
+# DOBFTSMC variants of Sec. 4.2 beside the paper's (Fig. 7: where the kick at ||s|| = 1
+# comes from): G' analytic, and the observer's y_d' exact (both Remark 4's alternatives)
+VARIANTS = {
+    "G' analytic": {"dobftsmc.gdot_source": "analytic"},
+    "y_d' exact": {"dobftsmc.ydot_source": "exact"},
+}
+# the runs the spread checks re-run over the claims distribution of tables4-6
+SPECS = {arm(c): RunSpec("space-manipulator/tables4-6", c) for c in CONTROLLERS}
 
 
 def _save(fig: plt.Figure, path: Path) -> Path:
@@ -72,11 +83,6 @@ def _j(da: xr.DataArray, j: int) -> xr.DataArray:
 
 
 # ----------------------------------------------------------------------------- observer
-def observer_settling(ds: xr.Dataset, band: float) -> np.ndarray:
-    """Settling time of |e_d| into ``band`` per trial (NaN: never stays inside)."""
-    return np.asarray(settling_time(ds.e_d, band=band), dtype=float)
-
-
 def figure_observer(ds: xr.Dataset, T_ds: list[float], title: str, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(7, 3.6))
     for k, label in enumerate(ds.trial_label.values):
@@ -110,9 +116,8 @@ def figure_settling_vs_Td(
     return _save(fig, path)
 
 
-def observer_claims(
-    ds4: xr.Dataset, ds5: xr.Dataset, v4: dict, v5: dict
-) -> tuple[list[Claim], pd.DataFrame]:
+def observer_table(ds4: xr.Dataset, ds5: xr.Dataset, v4: dict, v5: dict) -> pd.DataFrame:
+    """Figs. 4-5: settling time of |e_d| per case and band, and / T_d."""
     T_d4 = float(v4["predefined-time-observer.T_d"])
     tds = np.asarray(v5["T_ds"], dtype=float)
     rows = []
@@ -124,59 +129,12 @@ def observer_claims(
         for lab, td, s in zip(ds5.trial_label.values, tds, s5, strict=True):
             rows.append({"figure": "Fig. 5", "band": band, "case": str(lab), "T_d [s]": td,
                          "settling [s]": s, "settling / T_d": s / td})  # fmt: skip
-    table = pd.DataFrame(rows)
     obs = StandaloneObserver()
     sig0 = float(ds4.x_true.isel(trial=0, time=0))
     bound = max(obs.bound(abs(sig0 - float(x))) for x in v4["x_hat0s"])
-    main = table[table.band == OBS_BANDS[0]]
-    r4 = main[main.figure == "Fig. 4"]["settling [s]"].to_numpy()
-    r5 = main[main.figure == "Fig. 5"]["settling / T_d"].to_numpy()
-    s5 = main[main.figure == "Fig. 5"]["settling [s]"].to_numpy()
-    fine = table[table.band == OBS_BANDS[1]]["settling / T_d"].to_numpy()
-    claims = [
-        Claim(
-            "The observer settles before T_d from every initial state",
-            "Sec. 4.1, Fig. 4",
-            float(np.nanmax(r4)) if np.isfinite(r4).all() else "a run never settles",
-            f"< T_d = {T_d4:g} s",
-            bool(np.isfinite(r4).all() and (r4 < T_d4).all()),
-            "s",
-            f"largest of six settling times of |e_d| into {OBS_BANDS[0]:g}; eq. (28) bound with "
-            f"exact y_d' for the largest |e_d(0)|: {bound:.3f} s; into {OBS_BANDS[1]:g}: see "
-            "the table",
-        ),
-        Claim(
-            "The settling time is about the same whatever the initial state",
-            "Sec. 4.1, Fig. 4",
-            float(np.ptp(r4)),
-            "approximately the same",
-            bool(np.ptp(r4) < 0.25 * T_d4),
-            "s",
-            f"spread (max - min) of the six settling times; rule: < T_d/4; range "
-            f"{np.min(r4):.3f}-{np.max(r4):.3f} s",
-        ),
-        Claim(
-            "The observer settles before each predefined T_d in {0.5, 1.5, 3, 5, 8, 10} s",
-            "Sec. 4.1, Fig. 5",
-            float(np.nanmax(r5)) if np.isfinite(r5).all() else "a run never settles",
-            "< 1",
-            bool(np.isfinite(r5).all() and (r5 < 1).all()),
-            "x T_d",
-            f"largest settling / T_d over the six T_d (band {OBS_BANDS[0]:g}); all twelve runs "
-            f"into {OBS_BANDS[1]:g}: largest ratio {np.nanmax(fine):.3f}"
-            + ("" if np.isfinite(fine).all() else " (a run never enters the finer band)"),
-        ),
-        Claim(
-            "The larger T_d, the longer the observer takes",
-            "Sec. 4.1, Fig. 5",
-            " < ".join(f"{x:.2f}" for x in s5),
-            "increasing",
-            bool(np.all(np.diff(s5) > 0)),
-            "s",
-            "settling times in the order T_d = 0.5 .. 10 s",
-        ),
-    ]
-    return claims, table
+    table = pd.DataFrame(rows)
+    table.attrs["bound"] = bound
+    return table
 
 
 # ----------------------------------------------------------------------------- arm figures
@@ -306,138 +264,74 @@ def wide_table(df: pd.DataFrame, metric: str) -> pd.DataFrame:
     return out
 
 
-def ranking_claims(df: pd.DataFrame) -> list[Claim]:
-    claims = []
-    for metric, (table, _, unit) in TABLE_OF.items():
-        sub = df[df.metric == metric]
-        wins, losses = [], []
-        for j in range(7):
-            s = sub[sub.joint == f"q{j + 1}"].set_index("controller").ours
-            best = s.idxmin()
-            (wins if best == "DOBFTSMC" else losses).append(f"q{j + 1} ({best} lowest)")
-        pub_ok = all(
-            PUBLISHED[metric]["dobftsmc"][j]
-            < min(PUBLISHED[metric]["ftsmc"][j], PUBLISHED[metric]["anftsmc"][j])
-            for j in range(7)
-        )
-        claims.append(
-            Claim(
-                f"DOBFTSMC has the lowest {metric} on every joint",
-                f"Sec. 4.2, {table}",
-                f"{len(wins)}/7 joints",
-                "7/7 joints" + ("" if pub_ok else " (not so in the printed table itself)"),
-                len(wins) == 7,
-                unit,
-                "holds on "
-                + (", ".join(w.split()[0] for w in wins) or "no joint")
-                + "; not on "
-                + (", ".join(losses) or "none"),
-            )
-        )
-    return claims
-
-
-def tracking_claims(
-    runs: dict[str, xr.Dataset], values: dict, f_true: np.ndarray
-) -> tuple[list[Claim], pd.DataFrame]:
+def tracking_table(runs: dict[str, xr.Dataset]) -> pd.DataFrame:
+    """Figs. 6-10: settling of |e1i| and ||e1|| into each band, final ||e1||, peak |u|."""
     rows = []
     for name, ds in runs.items():
         for band in TRACK_BANDS:
-            per_joint = np.asarray(settling_time(ds.e, band=band), dtype=float)
             rows.append({"controller": LABELS[name], "band [rad]": band,
-                         "max over joints of |e1i| settling [s]": float(np.max(per_joint)),
-                         "||e1|| settling [s]": float(settling_time(ds.e, band=band, norm=True)),
+                         "max over joints of |e1i| settling [s]": track_time(ds, band),
+                         "||e1|| settling [s]": norm_settle(ds, band),
                          "||e1|| at t_f [rad]": float(np.linalg.norm(ds.e.values[-1])),
                          "peak |u| [N m]": float(np.nanmax(np.abs(ds.u.values)))})  # fmt: skip
-    table = pd.DataFrame(rows)
-    dob = table[(table.controller == "DOBFTSMC")]
-    t_dob = float(
-        dob[dob["band [rad]"] == TRACK_BANDS[0]]["max over joints of |e1i| settling [s]"].iloc[0]
-    )
-    t_dob_fine = float(
-        dob[dob["band [rad]"] == TRACK_BANDS[1]]["max over joints of |e1i| settling [s]"].iloc[0]
-    )
-    main = table[table["band [rad]"] == TRACK_BANDS[0]].set_index("controller")[
-        "||e1|| settling [s]"
-    ]
-    ds = runs["dobftsmc"]
-    t = ds.time.values
-    e_f = np.linalg.norm(f_true - ds.f_hat.values, axis=-1)
-    f_scale = float(np.nanmax(np.linalg.norm(f_true[t > 0.5], axis=-1)))
-    t_obs = float(settling_time(e_f, t, band=0.1 * f_scale))
-    T_d = float(values["dobftsmc.T_d"])
-    below = np.nonzero(ds.norm_s.values < 1)[0]
-    t_cross = float(t[below[0]]) if below.size else float("nan")
-    u = np.abs(ds.u.values)
-    early, late = float(u[t <= 0.5].max()), float(u[t >= 1.0].max())
-    claims = [
-        Claim(
-            "DOBFTSMC accomplishes the tracking in about 1.2 s",
-            "Sec. 4.2, Fig. 6",
-            t_dob,
-            1.2,
-            bool(0.6 <= t_dob <= 1.8),
-            "s",
-            f"time after which every |e1i| stays within {TRACK_BANDS[0]:g} rad (into "
-            f"{TRACK_BANDS[1]:g} rad: {t_dob_fine:.3f} s); rule: within a factor 1.5 of 1.2 s. "
-            "Our q_d and e1(0) are not Ref. [43]'s",
-        ),
-        Claim(
-            "The observer reconstructs the lumped uncertainty within a short time",
-            "Sec. 4.2, Fig. 7",
-            t_obs,
-            f"extremely short (T_d = {T_d:g} s)",
-            bool(t_obs <= T_d),
-            "s",
-            f"time after which ||f_true - f_hat|| stays within 10 % of max ||f_true|| over "
-            f"t > 0.5 s ({f_scale:.3g} rad/s^2); rule: <= T_d; f_true of eq. (10) from the "
-            "logged q, q', u_applied, d and the true plant. At t = "
-            f"{t_cross:.3f} s ||s|| crosses 1, eq. (38)'s exponents and N(s) switch, u jumps "
-            "and so does f_dis (its dH q'' term): the estimate catches up after that kick",
-        ),
-        Claim(
-            "All three controllers converge in finite time",
-            "Sec. 4.2, Figs. 6, 8, 9",
-            ", ".join(f"{k} {v:.3f} s" for k, v in main.items()),
-            "all converge",
-            bool(np.isfinite(main.to_numpy()).all()),
-            "",
-            f"settling of ||e1|| into {TRACK_BANDS[0]:g} rad",
-        ),
-        Claim(
-            "DOBFTSMC converges faster than FTSMC and ANFTSMC",
-            "Sec. 4.2, Fig. 10",
-            float(main["DOBFTSMC"]),
-            "fastest",
-            bool(main["DOBFTSMC"] < min(main["FTSMC"], main["ANFTSMC"])),
-            "s",
-            f"||e1|| into {TRACK_BANDS[0]:g} rad: "
-            + ", ".join(f"{k} {v:.3f} s" for k, v in main.items()),
-        ),
-        Claim(
-            "The control input is comparatively large at the beginning",
-            "Sec. 4.3, Figs. 6(d), 14",
-            early / late,
-            "large at first",
-            bool(early > 2 * late),
-            "x",
-            f"peak |u_i| over t <= 0.5 s ({early:.3g} N m) / over t >= 1 s ({late:.3g} N m); "
-            "rule: > 2",
-        ),
-    ]
-    return claims, table
+    return pd.DataFrame(rows)
 
 
-def montecarlo_claims(ds: xr.Dataset, e2: np.ndarray) -> tuple[list[Claim], pd.DataFrame]:
+def chattering_table(runs: dict[str, xr.Dataset], limit: float) -> pd.DataFrame:
+    """Per joint and controller: total variation of u (on the log), the fraction of time at
+    the actuator limit and sign changes of u per second (the Tables 4-6 runs)."""
+    rows = []
+    for name, ds in runs.items():
+        tv = np.asarray(total_variation(ds.u), dtype=float)
+        sc_ = np.asarray(sign_changes_per_second(ds.u), dtype=float)
+        at = (np.asarray(fraction_at_limit(ds.u, limit), dtype=float) if np.isfinite(limit)
+              else np.zeros(7))  # fmt: skip
+        for j in range(7):
+            rows.append({"controller": LABELS[name], "joint": f"q{j + 1}",
+                         "TV of u [N m]": tv[j], "time at limit [%]": 100 * at[j],
+                         "sign changes [1/s]": sc_[j]})  # fmt: skip
+        rows.append({"controller": LABELS[name], "joint": "all", "TV of u [N m]": tv.sum(),
+                     "time at limit [%]": 100 * at.mean(),
+                     "sign changes [1/s]": sc_.mean()})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def chattering_wide(df: pd.DataFrame) -> pd.DataFrame:
+    """Joint rows, per controller TV of u and sign changes per second."""
+    out = pd.DataFrame({"joint": df[df.controller == "DOBFTSMC"].joint.to_numpy()})
+    for c in CONTROLLERS:
+        s = df[df.controller == LABELS[c]].reset_index(drop=True)
+        out[f"{LABELS[c]} TV [N m]"] = s["TV of u [N m]"]
+        out[f"{LABELS[c]} sign changes [1/s]"] = s["sign changes [1/s]"]
+    return out
+
+
+def fig7_table(variants: dict[str, xr.Dataset]) -> pd.DataFrame:
+    """Fig. 7's measure (||f_true - f_hat|| into 10 % of max ||f_true||) per DOBFTSMC
+    variant: settling, first entry, the exits after it, and the IAE sum."""
+    rows = []
+    for label, ds in variants.items():
+        o = observer_times(ds)
+        rows.append({"DOBFTSMC variant": label, "settling [s]": o["settle"],
+                     "first entry [s]": o["first"],
+                     "outside the band after it": ", ".join(
+                         f"{a:.3f}-{b:.3f} s" for a, b in o["exits"]) or "never",  # type: ignore[union-attr]
+                     "max ||f_true - f_hat|| on t in [0.45, 0.8] s [rad/s^2]": float(
+                         np.max(np.linalg.norm((ds.f_true - ds.f_hat).sel(
+                             time=slice(0.45, 0.8)).values, axis=-1))),
+                     "IAE sum [rad s]": float(np.sum(joint_metric(ds, "IAE"))),
+                     "||e1|| settling into 1e-2 [s]": norm_settle(ds)})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def montecarlo_table(ds: xr.Dataset, e2: np.ndarray) -> pd.DataFrame:
     t = ds.time.values
     n1 = np.linalg.norm(ds.e.values, axis=-1)  # (trial, time)
-    n2 = np.linalg.norm(e2, axis=-1)
     status = np.array([str(s) for s in ds.exit_status.values])
-    std1, std2 = np.nanstd(n1, axis=0), np.nanstd(n2, axis=0)
+    std1 = np.nanstd(n1, axis=0)
     i1 = int(np.nanargmax(std1))
-    end = t >= t[-1] - 1.0
-    final = float(np.nanmax(n1[:, end]))
-    table = pd.DataFrame(
+    obs = mc_observer(ds)
+    return pd.DataFrame(
         {
             "quantity": [
                 "trials completed",
@@ -447,41 +341,22 @@ def montecarlo_claims(ds: xr.Dataset, e2: np.ndarray) -> tuple[list[Claim], pd.D
                 "max_t std over trials of ||e2|| [rad/s]",
                 "max over trials of ||e1|| in the last 1 s [rad]",
                 "spread of ||e1|| settling into 1e-2 rad (max - min) [s]",
+                "Fig. 13 measure: trials settled within T_d",
+                "early/late peak |u| ratio (min, median over trials)",
             ],
             "value": [
                 f"{int((status == 'completed').sum())}/{len(status)}",
                 float(std1[i1]),
                 float(t[i1]),
                 float(n1[0, 0]),
-                float(np.nanmax(std2)),
-                final,
+                float(np.nanmax(np.nanstd(np.linalg.norm(e2, axis=-1), axis=0))),
+                mc_final(ds),
                 float(np.ptp(np.asarray(settling_time(n1.T, t, band=1e-2)))),
+                f"{int(np.sum(obs <= PRINTED['T_d']))}/{len(obs)}",
+                f"{np.min(early_late(ds)):.2f}, {np.median(early_late(ds)):.2f}",
             ],
         }
     )
-    claims = [
-        Claim(
-            "Every Monte Carlo trial stays on track (masses +-10 %, Weierstrass disturbance)",
-            "Sec. 4.3, Figs. 11-12",
-            final,
-            "stable tracking",
-            bool((status == "completed").all() and final < 1e-2),
-            "rad",
-            f"max over {len(status)} trials of ||e1|| over the last 1 s; rule: < 1e-2 rad and "
-            "no trial stopped",
-        ),
-        Claim(
-            "The error curves of the trials nearly coincide",
-            "Sec. 4.3, Figs. 11-12",
-            float(std1[i1]),
-            "almost coincident",
-            bool(std1[i1] <= 0.05 * n1[0, 0]),
-            "rad",
-            f"max over time of the std over trials of ||e1|| (at t = {t[i1]:.3f} s); rule: "
-            f"<= 5 % of ||e1(0)|| = {n1[0, 0]:.3f} rad; ||e2||: {np.nanmax(std2):.3g} rad/s",
-        ),
-    ]
-    return claims, table
 
 
 # ----------------------------------------------------------------------------- driver
@@ -489,15 +364,16 @@ def _mc_true_params(ds: xr.Dataset, values: dict) -> list:
     return [sc.plant_params({**values, **json.loads(str(s))}) for s in ds["sample"].values]
 
 
-N_RUNS = 2 + len(CONTROLLERS) + 1  # runs per reproduction (the Monte Carlo is one)
+# runs per reproduction (the Monte Carlo is one); + len(SPECS) stores with --claims-trials
+N_RUNS = 2 + len(CONTROLLERS) + len(VARIANTS) + 1
 
 
-def reproduce(out_dir: Path, runs: Runs | None = None, claims_trials: int = 0) -> Summary:
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    runs = runs or Runs("space-manipulator")
-    rdir = out / "runs"
-    walls: dict[str, float] = {}
+def paper_runs(out_dir: Path, runs: Runs, walls: dict[str, float] | None = None) -> dict:
+    """Every run at the paper's setting by claim name (``fig4``, ``fig5``,
+    ``tables4-6/<controller>``, ``tables4-6/dobftsmc <variant>``, ``montecarlo``), from
+    ``runs`` (simulated, resumed or replayed from ``out_dir/runs``)."""
+    rdir = Path(out_dir) / "runs"
+    walls = {} if walls is None else walls
 
     def timed(key: str, fn: Any) -> Any:
         t0 = time.perf_counter()
@@ -505,39 +381,72 @@ def reproduce(out_dir: Path, runs: Runs | None = None, claims_trials: int = 0) -
         walls[key] = time.perf_counter() - t0
         return res
 
-    r4 = timed("fig4", lambda: runs.run("space-manipulator/fig4", None, {}, rdir / "fig4"))
-    r5 = timed("fig5", lambda: runs.run("space-manipulator/fig5", None, {}, rdir / "fig5"))
-    arm = {
-        c: timed(f"tables4-6 {c}", lambda c=c: runs.run("space-manipulator/tables4-6", c, {},
-                                                        rdir / "tables4-6" / c))
-        for c in CONTROLLERS
-    }  # fmt: skip
+    named: dict[str, Any] = {
+        "fig4": timed("fig4", lambda: runs.run("space-manipulator/fig4", None, {}, rdir / "fig4")),
+        "fig5": timed("fig5", lambda: runs.run("space-manipulator/fig5", None, {}, rdir / "fig5")),
+    }
+    for c in CONTROLLERS:
+        named[arm(c)] = timed(f"tables4-6 {c}", lambda c=c: runs.run(
+            "space-manipulator/tables4-6", c, {}, rdir / "tables4-6" / c))  # fmt: skip
+    for label, over in VARIANTS.items():
+        key = label.replace("'", "").replace(" ", "-")
+        named[f"{arm('dobftsmc')} {label}"] = timed(f"tables4-6 dobftsmc {label}", lambda
+            o=over, k=key: runs.run("space-manipulator/tables4-6", "dobftsmc", o,
+                                    rdir / "tables4-6" / f"dobftsmc-{k}"))  # fmt: skip
     ds_mc = timed(f"montecarlo ({MC_TRIALS} trials)", lambda: runs.montecarlo(
         "space-manipulator/montecarlo", MC_TRIALS, rdir / "montecarlo", seed=0, chunk=MC_TRIALS,
         batch=15, scheduler="synchronous"))  # fmt: skip
-    runs.stage("writing", "f_true, figures and tables")
-    v_arm = arm["dobftsmc"].values
-    v_mc = resolve(sc.MONTECARLO, "dobftsmc", {})
-    ds_dob = arm["dobftsmc"].dataset
-    f_true = timed("f_true tables", lambda: f_true_of(ds_dob, [sc.plant_params(v_arm)], v_arm))
-    f_true_mc = timed("f_true montecarlo",
-                      lambda: f_true_of(ds_mc, _mc_true_params(ds_mc, v_mc), v_mc))  # fmt: skip
+    named["montecarlo"] = TrialRun(ds_mc, resolve(sc.MONTECARLO, "dobftsmc", {}))
+    return named
+
+
+def reproduce(out_dir: Path, runs: Runs | None = None, claims_trials: int = 0) -> Summary:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = runs or Runs("space-manipulator")
+    if claims_trials > 0 and getattr(runs.progress, "total", None) is not None:
+        runs.progress.total += len(SPECS)  # the claims distribution's stores
+    walls: dict[str, float] = {}
+    named = paper_runs(out, runs, walls)
+    r4, r5 = named["fig4"], named["fig5"]
+    arm_runs = {c: named[arm(c)] for c in CONTROLLERS}
+    ds_mc, v_mc = named["montecarlo"].dataset, named["montecarlo"].values
+    runs.stage("writing", "claims, figures and tables")
+    v_arm = arm_runs["dobftsmc"].values
+    arm_ds = {c: r.dataset for c, r in arm_runs.items()}
+    f_true = np.asarray(arm_ds["dobftsmc"].f_true.values)
+    f_true_mc = np.asarray(ds_mc.f_true.values)
     e2_mc = e2_of(ds_mc, v_mc)
 
-    # numbers and claims
-    c_obs, obs_table = observer_claims(r4.dataset, r5.dataset, r4.values, r5.values)
-    arm_ds = {c: r.dataset for c, r in arm.items()}
-    c_trk, trk_table = tracking_claims(arm_ds, v_arm, f_true)
-    t46 = tables_frame({c: r.metrics for c, r in arm.items()})
-    c_rank = ranking_claims(t46)
-    c_mc, mc_table = montecarlo_claims(ds_mc, e2_mc)
-    claims = c_obs + c_trk[:1] + c_trk[1:2] + c_rank + c_trk[2:] + c_mc
+    # claims: at the paper's setting, then over the claims distribution
+    checks = all_checks()
+    claims = [ch.decide(named) for ch in checks]
+    if claims_trials > 0:
+        t0 = time.perf_counter()
+        runs.stage("claims", f"{claims_trials} trials x {len(SPECS)} runs")
+        claims = decide_over(checks, claims, SPECS, claims_trials, out / "runs" / "claims",
+                             runs=runs)  # fmt: skip
+        walls[f"claims distribution ({claims_trials} trials x {len(SPECS)})"] = (
+            time.perf_counter() - t0
+        )
     claims_frame(claims).to_csv(out / "claims.csv", index=False)
+    obs_table = observer_table(r4.dataset, r5.dataset, r4.values, r5.values)
+    trk_table = tracking_table(arm_ds)
+    t46 = tables_frame({c: r.metrics for c, r in arm_runs.items()})
+    chat = chattering_table(arm_ds, float(v_arm["torque_limit"]))
+    variants = {"paper (URED y_d', URED G')": arm_ds["dobftsmc"]} | {
+        label: named[f"{arm('dobftsmc')} {label}"].dataset for label in VARIANTS
+    }
+    f7 = fig7_table(variants)
+    regimes = reaching_regimes(arm_ds["dobftsmc"])
+    mc_table = montecarlo_table(ds_mc, e2_mc)
     for metric, (table, _, _) in TABLE_OF.items():
         t46[t46.metric == metric].drop(columns="unit").to_csv(
             out / f"{table.lower().replace(' ', '')}_{metric.lower()}.csv", index=False
         )
     t46.to_csv(out / "tables4-6.csv", index=False)
+    chat.to_csv(out / "tables4-6_chattering.csv", index=False)
+    f7.to_csv(out / "fig7_variants.csv", index=False)
     obs_table.to_csv(out / "fig4-5_settling.csv", index=False)
     trk_table.to_csv(out / "fig6-10_settling.csv", index=False)
     mc_table.to_csv(out / "fig11-14_spread.csv", index=False)
@@ -572,21 +481,21 @@ def reproduce(out_dir: Path, runs: Runs | None = None, claims_trials: int = 0) -
                       out / "fig14.png"),
     ]  # fmt: skip
     runs.stage("reporting", "report.md, report.html")
-    _document(out, claims, t46, obs_table, trk_table, mc_table, walls, v_arm, v_mc, runs.loaded)
+    tables = {"obs": obs_table, "trk": trk_table, "mc": mc_table, "chat": chat, "f7": f7}
+    _document(out, claims, t46, tables, regimes, walls, v_arm, claims_trials, runs.loaded)
     assert all(p.exists() for p in figs)
-    return Summary(PAPER, claims, out)
+    return Summary(PAPER, claims, out, claims_trials)
 
 
 def _document(
     out: Path,
     claims: list[Claim],
     t46: pd.DataFrame,
-    obs_table: pd.DataFrame,
-    trk_table: pd.DataFrame,
-    mc_table: pd.DataFrame,
+    tables: dict[str, pd.DataFrame],
+    regimes: dict[str, float],
     walls: dict[str, float],
     v_arm: dict,
-    v_mc: dict,
+    claims_trials: int,
     loaded: list[str] | None = None,
 ) -> None:
     doc = Document(
@@ -609,6 +518,27 @@ def _document(
         "docs/assumptions.md (space_scenarios)."
     )
     doc.heading("Claims")
+    doc.text(
+        "Each claim is decided by the rule in its row, read from the paper's words: a number "
+        "said with 'approximately' is two-sided (+-25 %), an inequality the paper states is "
+        "one-sided at its limit, and a qualitative word ('short', 'large', 'coincident') "
+        "gets the band named in the rule, ours. Every rule is shown to fail: the tests "
+        "perturb the runs (settling delayed, an error or torque scaled up) and require the "
+        "verdict to flip. Rows marked NOT A BOUND (as printed) decide a theorem's bound as "
+        "the paper prints it, which is a one-joint bound and no guarantee for 7 joints."
+    )
+    if claims_trials > 0:
+        lo, hi = sc.SPREAD_E1_SCALE
+        glo, ghi = sc.SPREAD_DISTURBANCE_GAIN
+        doc.text(
+            f"'holds over trials' re-decides the claims that compare controllers or assert a "
+            f"property of the method on {claims_trials} draws around the paper's Sec. 4.2 "
+            f"setting (same draw for the three controllers): each e1_i(0) x U({lo:g}, {hi:g}) "
+            f"(sign kept), true masses M_i (1 + {sc.SPREAD_MASS_SD:g} N(0, 1)), d(t) x "
+            f"U({glo:g}, {ghi:g}); the percentage with its 95 % Wilson interval. A claim "
+            "FLAGGED holds at the paper's setting but in under half of these trials, so its "
+            "verdict at the setting is an accident of the setting, not a property."
+        )
     doc.table(claims_frame(claims))
     doc.heading("Sec. 4.1: the predefined-time observer (Figs. 4-5)")
     for name, cap in (
@@ -617,7 +547,14 @@ def _document(
         ("fig4-5_settling_vs_Td.png", "Measured settling time against T_d"),
     ):
         doc.image(name, cap)  # fmt: skip
-    doc.table(obs_table)
+    obs = tables["obs"]
+    doc.text(
+        f"Eq. (28) bound with exact y_d' for the largest |e_d(0)|: {obs.attrs['bound']:.3f} s. "
+        "The signal's 0.01 rand(1) is one constant draw (its derivative is 0), which makes "
+        "the URED's task easy: a draw per step would be as plausible a reading and is not "
+        "decided here."
+    )
+    doc.table(obs)
     doc.heading("Sec. 4.2: tracking (Figs. 6-10)")
     for name, cap in (
         ("fig6.png", "Fig. 6: DOBFTSMC"),
@@ -627,11 +564,49 @@ def _document(
         ("fig10.png", "Fig. 10: error norms"),
     ):
         doc.image(name, cap)  # fmt: skip
-    doc.table(trk_table)
+    doc.table(tables["trk"])
+    doc.heading("Fig. 7: where the estimate's late excursion comes from", 3)
+    doc.text(
+        "The same Sec. 4.2 run with Remark 4's alternatives: G' analytic (no URED on G) and "
+        "the observer's y_d' exact (from the true plant and d(t), verification only). If the "
+        "excursion after ||s|| = 1 is the URED's lag on y_d, it disappears with y_d' exact."
+    )
+    doc.table(tables["f7"])
     for metric, (table, _, unit) in TABLE_OF.items():
         doc.heading(f"{table}: {metric} [{unit}] (ours, paper, ratio ours/paper)", 3)
         doc.table(wide_table(t46, metric))
+    doc.heading("Chattering of the Tables 4-6 runs (TV of u, sign changes of u per second)", 3)
+    lim = float(v_arm["torque_limit"])
     doc.text(
+        "Total variation sum_k |u_(k+1) - u_k| on the "
+        f"{v_arm['output_dt'] * 1e3:g} ms log and sign changes of u per second, per joint. "
+        + (
+            "Sec. 4 states no torque limit (torque_limit = inf), so no controller spends any "
+            "time at a limit."
+            if not np.isfinite(lim)
+            else f"Time at the {lim:g} N m limit: tables4-6_chattering.csv."
+        )  # fmt: skip
+    )
+    doc.table(chattering_wide(tables["chat"]))
+    doc.heading("Baselines: tuned with the paper's care, not retuned", 3)
+    doc.text(
+        "FTSMC (eq. 46-47) and ANFTSMC (eq. 48-49) run with the paper's own Table 3 gains, "
+        "as DOBFTSMC runs with Table 2's: the paper-style choice is the paper's, for all "
+        "three controllers alike, and no controller is retuned. Retuning only the baselines "
+        "(or only ours) to our q_d and e1(0) would compare tuning effort, not laws; the "
+        "claims distribution above varies the setting instead, with the gains fixed."
+    )
+    doc.heading("Why DOBFTSMC loses IAE and ITAE here", 3)
+    doc.text(
+        f"||s(0)|| = {regimes['norm_s0']:.2f} while every |s_i(0)| <= "
+        f"{regimes['max_abs_s0']:.2f}: eq. (38) switches its exponents on the norm, so it "
+        "applies the 'far' exponent 1 + 2 m2/n2 (3.57) to components below 1, which slows "
+        f"them. ||s|| > 1 with some |s_i| < 1 for {regimes['time_far_small']:.3f} s "
+        f"({100 * regimes['share_far_small']:.1f} % of the run); ||s|| < 1 first at "
+        f"{regimes['first_below_1']:.3f} s. Once on the surface DOBFTSMC is the fastest "
+        "(the review: 1.2 s from 0.3 rad against 2.7-5.2 s for the baselines), and it has "
+        "the lowest energy. The review found the observer and the differentiator are not "
+        "the cause (exact y_d' and analytic G': IAE sum 1.456 vs 1.420; Fig. 7 table). "
         "Why ours differ from the printed values: different q_d(t) and initial errors "
         "(Ref. [43] unavailable), our choice of the unstated D-H joint axes (Fig. 3), the "
         "horizon, and the observer's unstated x_hat_d(0) = 0. The printed tables imply "
@@ -645,7 +620,8 @@ def _document(
         "trial, phi_d truncated to the terms with 6^r dt <= pi (r = 0..4 at dt = 1 ms; the "
         "dropped terms are bounded by 2.7e-3 in amplitude). Run by analysis.montecarlo."
         "run_montecarlo (synchronous scheduler, one vmap program of 15 lanes). The same run: "
-        "fixedtime montecarlo space-manipulator/montecarlo --trials 30."
+        "fixedtime montecarlo space-manipulator/montecarlo --trials 30. 'Input large at "
+        "first' is the paper's sentence about Fig. 14 and is decided on these trials."
     )
     for name, cap in (
         ("fig11.png", "Fig. 11: e1, all trials"),
@@ -654,7 +630,7 @@ def _document(
         ("fig14.png", "Fig. 14: control torques"),
     ):
         doc.image(name, cap)  # fmt: skip
-    doc.table(mc_table)
+    doc.table(tables["mc"])
     if loaded:  # runtimes.json keeps the simulated run's numbers
         doc.heading(f"Runtimes of this render (wall; loaded from runs/: {', '.join(loaded)})")
     else:
