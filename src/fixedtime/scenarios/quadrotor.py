@@ -36,6 +36,8 @@ from fixedtime.controllers.quadrotor_baselines import (
     QuadrotorBackstepping,
     QuadrotorFTPD,
     QuadrotorPID,
+    matched_backstepping_gains,
+    matched_pid_gains,
 )
 from fixedtime.controllers.quadrotor_nftbs import QuadrotorNFTBS
 from fixedtime.core.pytree import stack
@@ -151,15 +153,51 @@ for _name, _obs, _desc in (
             _desc,
         )
     )
-register_controller(
-    ControllerSpec(
+_PID, _BS = QuadrotorPID(), QuadrotorBackstepping()
+_MATCHED = "matched: the NFTBS's local linear gains (Table 2, docs/assumptions.md)"
+_PID_UNITS = {"kp": "1/s^2", "ki": "1/s^3", "kd": "1/s"}
+
+
+def _pid_keys(gains: Mapping[str, Any], source: str) -> dict[str, Param]:
+    keys = {}
+    for name in ("kp", "ki", "kd"):
+        for suffix, loop in (("", "position"), ("_r", "attitude")):
+            k = name + suffix
+            spec = vector(3, ge=0) if name == "ki" else _GAIN3("PID")
+            keys[k] = Param(tuple(gains[k]), _PID_UNITS[name], source, f"{loop} {name}", spec)
+    return keys
+
+
+def _bs_keys(gains: Mapping[str, Any], source: str) -> dict[str, Param]:
+    what = {"c1": "position c1", "c2": "position c2", "c1_r": "attitude c1", "c2_r": "attitude c2"}
+    return {
+        k: Param(tuple(gains[k]), "1/s", source, h, _GAIN3("backstepping")) for k, h in what.items()
+    }
+
+
+_PID_PAPER = {k: getattr(_PID, k) for k in ("kp", "ki", "kd", "kp_r", "ki_r", "kd_r")}
+_BS_PAPER = {k: getattr(_BS, k) for k in ("c1", "c2", "c1_r", "c2_r")}
+PID_MATCHED = {**_PID_PAPER, **matched_pid_gains()}  # integral gains stay paper-style
+BS_MATCHED = matched_backstepping_gains()
+for _name, _keys, _desc in (
+    (
         "pid",
-        FAMILY,
-        lambda v, ctx: QuadrotorPID(params=ctx["model"]),
-        {},
-        "PID cascade (gains ours, Sec. 4.3 gives none)",
+        _pid_keys(_PID_PAPER, OURS),
+        "PID cascade (paper-style gains ours, Sec. 4.3 gives none)",
+    ),
+    ("pid-matched", _pid_keys(PID_MATCHED, _MATCHED), "PID cascade, NFTBS-matched local gains"),
+):
+    register_controller(
+        ControllerSpec(
+            _name,
+            FAMILY,
+            lambda v, ctx: QuadrotorPID(
+                params=ctx["model"], **{k: tuple(v[k]) for k in _PID_PAPER}
+            ),
+            _keys,
+            _desc,
+        )
     )
-)
 register_controller(
     ControllerSpec(
         "ftpd",
@@ -169,15 +207,29 @@ register_controller(
         "fixed-time PD stand-in for the paper's ref. [37] (gains ours)",
     )
 )
-register_controller(
-    ControllerSpec(
+for _name, _keys, _desc in (
+    (
         "bs",
-        FAMILY,
-        lambda v, ctx: QuadrotorBackstepping(params=ctx["model"]),
-        {},
-        "classical backstepping (BC of Tables 3-4; gains ours)",
+        _bs_keys(_BS_PAPER, OURS),
+        "classical backstepping (BC of Tables 3-4; paper-style gains ours)",
+    ),
+    (
+        "bs-matched",
+        _bs_keys(BS_MATCHED, _MATCHED),
+        "classical backstepping, NFTBS-matched local gains",
+    ),
+):
+    register_controller(
+        ControllerSpec(
+            _name,
+            FAMILY,
+            lambda v, ctx: QuadrotorBackstepping(
+                params=ctx["model"], **{k: tuple(v[k]) for k in _BS_PAPER}
+            ),
+            _keys,
+            _desc,
+        )
     )
-)
 register_controller(
     ControllerSpec("passive", FAMILY, lambda v, ctx: Passive(input_dim=4), {}, "zero input")
 )
@@ -233,6 +285,20 @@ def _common(t_final: float, disturbance: str, failure: bool) -> dict[str, Param]
         "failure_time": Param(
             10.0, "s", "Sec. 4.3", "failure acts for t >= failure_time", nonnegative()
         ),
+        "x0_offset": Param(
+            (0.0, 0.0, 0.0),
+            "m",
+            OURS,
+            "added to the initial position (claims distribution)",
+            vector(3),
+        ),
+        "x0_euler": Param(
+            (0.0, 0.0, 0.0),
+            "rad",
+            OURS,
+            "initial roll, pitch, yaw (claims distribution)",
+            vector(3, gt=-math.pi / 2, lt=math.pi / 2),
+        ),
     }
 
 
@@ -281,10 +347,34 @@ def _sample(v: Mapping[str, Any], rng: np.random.Generator) -> dict[str, Any]:
     }
 
 
-def _x0(position: Any, yaw: float = 0.0) -> np.ndarray:
+# Claims distribution (ours, docs/assumptions.md "Claims distribution" (quadrotor)): each
+# trial around the paper's setting shifts the initial position by U(-a, a) per axis and
+# the initial roll, pitch, yaw by U(-b, b), draws the Fig. 3 phases U(0, 2 pi) and scales
+# the true mass and J by U(1 - c, 1 + c) (half the Monte Carlo model's 10 %: Assumption 3
+# says m and J are measured).
+SPREAD_POSITION = 0.2  # m, a
+SPREAD_ATTITUDE = math.radians(5.0)  # rad, b
+SPREAD_MODEL = 0.05  # c
+
+
+def _spread(v: Mapping[str, Any], rng: np.random.Generator) -> dict[str, Any]:
+    """The claims distribution (see SPREAD_*): the time grid is never changed."""
+    c = SPREAD_MODEL
+    return {
+        "mass_scale": float(rng.uniform(1 - c, 1 + c)),
+        "inertia_scale": float(rng.uniform(1 - c, 1 + c)),
+        "d_sin_phase": tuple(float(x) for x in rng.uniform(0.0, 2 * math.pi, 3)),
+        "d_rho_phase": tuple(float(x) for x in rng.uniform(0.0, 2 * math.pi, 3)),
+        "x0_offset": tuple(float(x) for x in rng.uniform(-SPREAD_POSITION, SPREAD_POSITION, 3)),
+        "x0_euler": tuple(float(x) for x in rng.uniform(-SPREAD_ATTITUDE, SPREAD_ATTITUDE, 3)),
+    }
+
+
+def _x0(position: Any, v: Mapping[str, Any]) -> np.ndarray:
+    """Initial state at rest: ``position`` + key ``x0_offset``, attitude key ``x0_euler``."""
     x0 = np.zeros(12)
-    x0[0:3] = np.asarray(position, float)
-    x0[8] = float(yaw)
+    x0[0:3] = np.asarray(position, float) + np.asarray(v["x0_offset"], float)
+    x0[6:9] = np.asarray(v["x0_euler"], float)
     return x0
 
 
@@ -333,7 +423,7 @@ def _build_table1(v: Mapping[str, Any], controller: Any, name: str) -> Experimen
             ctrl = dataclasses.replace(controller, eta=dataclasses.replace(controller.eta, xi1=xi))
         loops.append(_loop(v, ctrl, ref, failure=False))
         labels.append(f"case {k + 1}")
-    x0 = _x0(ref.trajectory(0.0).position)
+    x0 = _x0(ref.trajectory(0.0).position, v)
     return _batch(loops, [x0] * len(loops), labels, sim_config(v, mode="sampled"), v)
 
 
@@ -341,7 +431,7 @@ def _build_fig6(v: Mapping[str, Any], controller: Any, name: str) -> Experiment:
     ref = QuadrotorStepReference.hover(tuple(v["target"]), 0.0)
     cases = _cases(v, len(v["x0_scales"]))
     loops = [_loop(v, controller, ref, failure=False) for _ in cases]
-    x0s = [_x0(np.full(3, float(v["x0_scales"][k]))) for k in cases]
+    x0s = [_x0(np.full(3, float(v["x0_scales"][k])), v) for k in cases]
     labels = [f"case {k + 1}: eta0 = {float(v['x0_scales'][k]):g} [1, 1, 1]" for k in cases]
     return _batch(loops, x0s, labels, sim_config(v, mode="sampled"), v)
 
@@ -353,7 +443,7 @@ def _build_tracking(v: Mapping[str, Any], controller: Any, name: str, ref: Any, 
 
 def _build_table3(v: Mapping[str, Any], controller: Any, name: str) -> Experiment:
     ref = _smooth_reference(v)
-    return _build_tracking(v, controller, name, ref, _x0(ref.trajectory(0.0).position))
+    return _build_tracking(v, controller, name, ref, _x0(ref.trajectory(0.0).position, v))
 
 
 def _step_reference(v: Mapping[str, Any]) -> QuadrotorStepReference:
@@ -366,7 +456,7 @@ def _step_reference(v: Mapping[str, Any]) -> QuadrotorStepReference:
 
 def _build_table4(v: Mapping[str, Any], controller: Any, name: str) -> Experiment:
     ref = _step_reference(v)
-    return _build_tracking(v, controller, name, ref, _x0(v["x0_position"]))
+    return _build_tracking(v, controller, name, ref, _x0(v["x0_position"], v))
 
 
 # ----------------------------------------------------------------------------- metrics
@@ -486,6 +576,7 @@ _scenario = functools.partial(
     family=FAMILY,
     context=_context,
     sample=_sample,
+    spread=_spread,
     derive=with_inputs_and_truth,
 )
 _STEP = QuadrotorStepReference()
