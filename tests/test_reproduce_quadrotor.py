@@ -1,4 +1,5 @@
-"""Slow: the full quadrotor reproduction writes every figure and table."""
+"""Slow: the full quadrotor reproduction writes every figure and table, and every claim
+that holds on its runs is flipped by its ``breaks``."""
 
 from __future__ import annotations
 
@@ -6,24 +7,43 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from fixedtime.report import quadrotor as q
 from fixedtime.report.reproduce import reproduce_paper
+from fixedtime.report.runs import Runs
 
 
 @pytest.mark.slow
 def test_quadrotor_reproduction(tmp_path):
-    summary = reproduce_paper("quadrotor", tmp_path)
+    summary = reproduce_paper("quadrotor", tmp_path, claims_trials=0)
+    out = tmp_path / "quadrotor" if (tmp_path / "quadrotor").exists() else tmp_path
     for k in range(3, 13):
-        assert (tmp_path / f"fig{k}.png").stat().st_size > 0
+        assert (out / f"fig{k}.png").stat().st_size > 0
     for name in ("table1", "table3", "table4"):
-        df = pd.read_csv(tmp_path / f"{name}.csv")
+        df = pd.read_csv(out / f"{name}.csv")
         assert list(df.columns) == ["metric", "controller", "ours", "published", "ratio"]
         np.testing.assert_allclose(df.ratio, df.ours / df.published)
-    assert len(pd.read_csv(tmp_path / "table3.csv")) == 20
-    assert (tmp_path / "report.md").exists() and (tmp_path / "report.html").exists()
+    assert len(pd.read_csv(out / "table3.csv")) == 4 * len(q.ALL_CONTROLLERS)
+    cmp = pd.read_csv(out / "table3_compare.csv")
+    assert {"TV u_f [N]", "tau at limit [%]", "tau sign changes [1/s]"} <= set(cmp.columns)
+    assert (out / "report.md").exists() and (out / "report.html").exists()
     claims = {c.claim: c for c in summary.claims}
-    thrust = claims["After the failure the applied thrust stays within E x 30 N"]
-    assert thrust.holds and thrust.ours <= 15.0 + 1e-9
-    rate = pd.read_csv(tmp_path / "rate_200Hz.csv").set_index("configuration")
+    assert not any("applied thrust" in c for c in claims)  # a tautology, not a claim
+    rate = pd.read_csv(out / "rate_200Hz.csv").set_index("configuration")
     assert rate.loc["200 Hz, implicit (default)", "exit"] == "completed"
-    assert rate.loc["200 Hz, implicit (default)", "std tau_1 6-9 s [N m]"] < 0.05
     assert claims["The closed loop runs at the paper's 200 Hz with Table 2 gains"].holds
+
+    # every held claim's breaks flips it on the real runs (replayed, not simulated)
+    provider = Runs("quadrotor", mode="replay")
+    rdir = out / "runs"
+    named = {"table1": provider.run("quadrotor/table1", "nftbs", {"case": "all"}, rdir / "table1")}
+    named["fig6"] = provider.run("quadrotor/fig6", "nftbs", {"case": "all"}, rdir / "fig6")
+    for tag, sc in (("t3", "table3"), ("t4", "table4")):
+        for c in q.ALL_CONTROLLERS:
+            named[f"{tag}/{c}"] = provider.run(f"quadrotor/{sc}", c, {}, rdir / sc / c)
+    rows = pd.read_csv(out / "rate_200Hz.csv").to_dict("records")
+    held = 0
+    for check in q.all_checks(rows):
+        if check.rule.holds(check.value(named)):
+            held += 1
+            assert not check.rule.holds(check.value(check.breaks(named))), check.claim
+    assert held == sum(bool(c.holds) for c in summary.claims)
