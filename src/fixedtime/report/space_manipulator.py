@@ -306,6 +306,13 @@ def chattering_wide(df: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def _excursion(ds: xr.Dataset, lo: float = 0.45, hi: float = 0.8) -> float:
+    """max ||f_true - f_hat|| over [lo, hi] s (around the u jump at ||s|| = 1)."""
+    t = ds.time.values
+    e_f = np.linalg.norm(np.asarray(ds.f_true.values) - np.asarray(ds.f_hat.values), axis=-1)
+    return float(np.max(e_f[(t >= lo) & (t <= hi)]))
+
+
 def fig7_table(variants: dict[str, xr.Dataset]) -> pd.DataFrame:
     """Fig. 7's measure (||f_true - f_hat|| into 10 % of max ||f_true||) per DOBFTSMC
     variant: settling, first entry, the exits after it, and the IAE sum."""
@@ -316,9 +323,7 @@ def fig7_table(variants: dict[str, xr.Dataset]) -> pd.DataFrame:
                      "first entry [s]": o["first"],
                      "outside the band after it": ", ".join(
                          f"{a:.3f}-{b:.3f} s" for a, b in o["exits"]) or "never",  # type: ignore[union-attr]
-                     "max ||f_true - f_hat|| on t in [0.45, 0.8] s [rad/s^2]": float(
-                         np.max(np.linalg.norm((ds.f_true - ds.f_hat).sel(
-                             time=slice(0.45, 0.8)).values, axis=-1))),
+                     "max ||f_true - f_hat|| on t in [0.45, 0.8] s [rad/s^2]": _excursion(ds),
                      "IAE sum [rad s]": float(np.sum(joint_metric(ds, "IAE"))),
                      "||e1|| settling into 1e-2 [s]": norm_settle(ds)})  # fmt: skip
     return pd.DataFrame(rows)
