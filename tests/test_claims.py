@@ -86,6 +86,11 @@ CHECK = Check(
 )
 
 
+def test_a_claim_without_a_way_to_break_it_is_refused():
+    with pytest.raises(ValueError, match="needs a breaks perturbation"):
+        Check("c", "s", _settling, about(1.0), ("a",))
+
+
 def test_check_decides_and_its_mutation_flips():
     runs = {"a": _run()}
     claim = CHECK.decide(runs)

@@ -22,7 +22,7 @@ def test_quadrotor_reproduction(tmp_path):
         df = pd.read_csv(out / f"{name}.csv")
         assert list(df.columns) == ["metric", "controller", "ours", "published", "ratio"]
         np.testing.assert_allclose(df.ratio, df.ours / df.published)
-    assert len(pd.read_csv(out / "table3.csv")) == 4 * len(q.ALL_CONTROLLERS)
+    assert len(pd.read_csv(out / "table3.csv")) == 4 * len(q.CONTROLLERS)  # published: 5
     cmp = pd.read_csv(out / "table3_compare.csv")
     assert {"TV u_f [N]", "tau at limit [%]", "tau sign changes [1/s]"} <= set(cmp.columns)
     assert (out / "report.md").exists() and (out / "report.html").exists()

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from fixedtime.report.claims import Check, at_most
+from fixedtime.report.claims import Check, at_most, perturb
 from fixedtime.report.spread import RunSpec, decide_over, spread_trials
 from fixedtime.scenarios.registry import SCENARIOS, get_scenario, register_scenario
 
@@ -52,9 +52,13 @@ def test_same_draw_for_every_controller_and_bit_for_bit(tmp_path, spread_id):
 
 def test_decide_over_adds_fractions_only_to_spread_checks(tmp_path, spread_id):
     specs = {"nsft": RunSpec(spread_id, "nsft", SHORT)}
-    loose = Check("small", "s", _final_error, at_most(10.0), ("nsft",), spread=True)
-    tight = Check("tiny", "s", _final_error, at_most(1e-12), ("nsft",), spread=True)
-    local = Check("local", "s", _final_error, at_most(10.0), ("nsft",))
+
+    def grow(runs):
+        return {"nsft": perturb(runs["nsft"], e=runs["nsft"].dataset.e.values * 1e9)}
+
+    loose = Check("small", "s", _final_error, at_most(10.0), ("nsft",), breaks=grow, spread=True)
+    tight = Check("tiny", "s", _final_error, at_most(1e-12), ("nsft",), breaks=grow, spread=True)
+    local = Check("local", "s", _final_error, at_most(10.0), ("nsft",), breaks=grow)
     trials = spread_trials(specs, 4, tmp_path / "t", seed=1)
     claims = [c.decide(trials[0]) for c in (loose, tight, local)]
     out = decide_over([loose, tight, local], claims, specs, 4, tmp_path / "t", seed=1)

@@ -161,10 +161,9 @@ class Claim:
 class Check:
     """A claim as a rule on a measurement that can fail (see the module docstring).
 
-    ``measure(runs)`` reads the runs named in ``needs``; ``breaks(runs)`` returns runs
-    that violate the claim (``None`` only for a claim decided by a rule that is itself
-    tested to fail, e.g. a bound); ``spread`` names the runs (of ``needs``) re-run over the
-    claims distribution, or is empty when the claim is about the paper's setting only.
+    ``measure(runs)`` reads the runs named in ``needs``; ``breaks(runs)`` (required)
+    returns runs that violate the claim; ``spread`` marks a claim also decided over the
+    claims distribution (its ``needs`` re-run there), else it is about the paper's setting.
     """
 
     claim: str
@@ -177,6 +176,13 @@ class Check:
     note: Callable[[Runs, float], str] | str = ""
     breaks: Callable[[Runs], Runs] | None = None
     spread: bool = False
+
+    def __post_init__(self) -> None:
+        if self.breaks is None:  # every paper's claims, the ones still to come too
+            raise ValueError(
+                f"claim {self.claim!r} needs a breaks perturbation: a run that violates it, "
+                "so that the suite can show its rule can fail"
+            )
 
     def value(self, runs: Runs) -> float:
         missing = [k for k in self.needs if k not in runs]
@@ -222,8 +228,6 @@ def with_fraction(claim: Claim, holding: int, total: int) -> Claim:
 def mutation_flips(check: Check, runs: Runs) -> tuple[bool, bool]:
     """(verdict on ``runs``, verdict on ``check.breaks(runs)``): a sound check gives
     (True, False) on runs where it holds."""
-    if check.breaks is None:
-        raise ValueError(f"claim {check.claim!r} has no breaks: it cannot be shown to fail")
     return check.rule.holds(check.value(runs)), check.rule.holds(check.value(check.breaks(runs)))
 
 
