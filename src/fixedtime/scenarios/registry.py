@@ -117,6 +117,7 @@ _BUILTIN = (
     "fixedtime.scenarios.arm_admittance",
     "fixedtime.scenarios.quadrotor",
     "fixedtime.scenarios.space_manipulator",
+    "fixedtime.scenarios.uvms",
 )
 
 
