@@ -83,6 +83,28 @@ def test_run_interrupted_during_simulation_records_it(tmp_path):
     assert not (out / "timeseries.nc").exists()
 
 
+def test_compare_interrupted_keeps_finished_controllers(tmp_path):
+    """The first controller completes and stays readable; the second, interrupted inside
+    its simulation, says so in its run.json; exit 130."""
+    out = tmp_path / "cmp"
+    # 2e5 steps each (a few seconds): tsm completes, nsft is interrupted inside its scan
+    proc = _start(
+        ["compare", FIG2, "--controllers", "tsm,nsft", "--set", "t_final=200",
+         "--set", "output_dt=1", "--out", str(out), "--no-progress"]
+    )  # fmt: skip
+    _wait_for(
+        proc, lambda: (_record(out / "nsft") or {}).get("exit", {}).get("status") == "running",
+        timeout=300,
+    )  # fmt: skip
+    time.sleep(0.5)
+    code, err, _ = _ctrl_c(proc)
+    assert code == 130, err
+    assert "interrupted" in err and "Rerun the same command" in err
+    assert _record(out / "tsm")["exit"]["status"] == "completed"
+    assert (out / "tsm" / "timeseries.nc").exists()
+    assert _record(out / "nsft")["exit"]["status"] == "interrupted"
+
+
 def _mc_args(plugin: Path, out: Path, scheduler: list[str]) -> list[str]:
     return [
         "montecarlo",
