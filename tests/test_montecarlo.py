@@ -138,6 +138,7 @@ def test_resume_after_interrupt(reference, tmp_path):
     assert again.manifest["chunks_done"] == [0, 1]
 
 
+@pytest.mark.slow  # a LocalCluster start-up; the synchronous resume runs by default
 def test_sigkill_then_resume_on_local_cluster(plugin, tmp_path):
     """A real run (CLI, 1-worker LocalCluster) killed with SIGKILL, then resumed."""
     out = tmp_path / "killed"
