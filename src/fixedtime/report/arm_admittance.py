@@ -576,6 +576,7 @@ def interaction_checks(values: Mapping[str, Any]) -> list[Check]:
             "q_r -> q_d",
             f"max |q_r - q_d| over [{on - 1:g}, {on:g}] s",
             with_inter(unsettled_ref),
+            spread=True,
         ),
         Check(
             "The external torque makes q_r deviate from q_d",
@@ -590,6 +591,7 @@ def interaction_checks(values: Mapping[str, Any]) -> list[Check]:
                 f"before {_before(r['inter']):.2e} rad"
             ),
             with_inter(ignores_torque),
+            spread=True,
         ),
         Check(
             "After the torque is withdrawn q_r returns to q_d",
@@ -604,6 +606,7 @@ def interaction_checks(values: Mapping[str, Any]) -> list[Check]:
                 f"peak {_peak(r['inter']):.4f} rad"
             ),
             with_inter(stays_off),
+            spread=True,
         ),
         Check(
             "The arm quickly tracks the modified trajectory",
@@ -619,6 +622,7 @@ def interaction_checks(values: Mapping[str, Any]) -> list[Check]:
                 " s"
             ),
             with_inter(lambda run: _windowed(run, "e", on, np.inf, lambda e: e + 0.07)),
+            spread=True,
         ),
         Check(
             "The applied torque stays within the 50 N m input constraint",
@@ -647,6 +651,7 @@ def interaction_checks(values: Mapping[str, Any]) -> list[Check]:
             "saturated at the beginning",
             sat_note,
             with_inter(sat_late),
+            spread=True,
         ),
         Check(
             "The RBF networks approximate M and G",
@@ -658,6 +663,7 @@ def interaction_checks(values: Mapping[str, Any]) -> list[Check]:
             "M, C, G approximated by RBFNN",
             model_note,
             biased_model,
+            spread=True,
         ),
         Check(
             "The robust gain bounds the lumped disturbance, K6_i >= |E_i|",
@@ -710,7 +716,7 @@ RUNS["tsm-fair"] = (RunSpec(FIG2, "tsm", TSM_TUNED), "fig2/tsm-tuned")
 # Fig. 2 baselines: run name -> label; the first (the tuned TSM) is the headline, the
 # paper-style sign(s) TSM of ref. [9] is decided beside it
 TSMS = {"tsm-fair": "TSM (tuned)", "tsm": "TSM (sign)"}
-SPREAD_RUNS = ("nsft", "tsm-fair", "tsm", "theorem", "manifold")  # re-run over the spread
+SPREAD_RUNS = ("nsft", "tsm-fair", "tsm", "theorem", "manifold", "inter")  # re-run there
 CHATTER_FROM = 1.0  # s: chattering measured after the transient (both settle into 1e-2 rad)
 N_BASE = len(RUNS)
 N_RUNS = N_BASE + len(SPREAD_RUNS)  # the progress total with --claims-trials > 0 (default)
@@ -854,7 +860,8 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
         doc.text(
             f"Claims about the method or comparing controllers are also decided on "
             f"{claims_trials} trials drawn around the paper's setting (Fig. 2: q(0) and q_r "
-            "shifted per joint, uniform within +-0.5 rad and +-0.1 rad; docs/assumptions.md, "
+            "shifted per joint, uniform within +-0.5 rad and +-0.1 rad; Figs. 3-5: q(0) "
+            "shifted within +-0.1 rad and tau_e scaled by U(0.5, 1.5); docs/assumptions.md, "
             "'Claims distribution'), with the 95 % Wilson interval. A claim FLAGGED holds at "
             "the paper's setting but in under half of those trials: the paper's single run "
             "does not carry it as a general statement."

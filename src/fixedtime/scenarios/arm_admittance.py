@@ -291,6 +291,20 @@ SPREAD_Q0_HALF_WIDTH = 0.5  # rad, q(0) = paper's q(0) + U(-0.5, 0.5) per joint
 SPREAD_QR_HALF_WIDTH = 0.1  # rad, q_r = paper's q_r + U(-0.1, 0.1) per joint
 
 
+# The claims distribution of Figs. 3-5 (ours, same page): q(0) shifted per joint, and the
+# external torque's magnitude scaled (direction, timing, model and time grid unchanged).
+SPREAD_FIG3_5_Q0_HALF_WIDTH = 0.1  # rad, q(0) = paper's q(0) + U(-0.1, 0.1) per joint
+SPREAD_FIG3_5_TAU_E_SCALE = (0.5, 1.5)  # tau_e = paper's tau_e x U(0.5, 1.5)
+
+
+def _spread_fig3_5(v: Mapping[str, Any], rng: np.random.Generator) -> dict[str, Any]:
+    """Claims distribution around Sec. IV-B's setting: q(0) shifted uniformly by
+    :data:`SPREAD_FIG3_5_Q0_HALF_WIDTH`, tau_e scaled by :data:`SPREAD_FIG3_5_TAU_E_SCALE`."""
+    q0 = np.asarray(v["q0"], float) + rng.uniform(-1, 1, 2) * SPREAD_FIG3_5_Q0_HALF_WIDTH
+    tau_e = np.asarray(v["tau_e"], float) * rng.uniform(*SPREAD_FIG3_5_TAU_E_SCALE)
+    return {"q0": tuple(float(x) for x in q0), "tau_e": tuple(float(x) for x in tau_e)}
+
+
 def _spread_fig2(v: Mapping[str, Any], rng: np.random.Generator) -> dict[str, Any]:
     """Claims distribution around Sec. IV-A's setting: q(0) and q_r shifted uniformly
     (:data:`SPREAD_Q0_HALF_WIDTH`, :data:`SPREAD_QR_HALF_WIDTH`)."""
@@ -418,5 +432,6 @@ FIG3_5 = register_scenario(
         context=_context,
         metrics=_metrics,
         sample=_sample,
+        spread=_spread_fig3_5,
     )
 )
