@@ -47,6 +47,7 @@ _MODULES = {
     "arm-admittance": "fixedtime.report.arm_admittance",
     "quadrotor": "fixedtime.report.quadrotor",
     "space-manipulator": "fixedtime.report.space_manipulator",
+    "uvms": "fixedtime.report.uvms",
 }
 REPRODUCTIONS: dict[str, str] = dict(_MODULES)
 
