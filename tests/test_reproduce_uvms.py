@@ -36,6 +36,7 @@ def test_figures_tables_and_report_written(out):
         "chattering.csv",
         "bounds.csv",
         "sweep.csv",
+        "montecarlo.csv",
     ):
         assert (out / name).stat().st_size > 0, name
     t3 = pd.read_csv(out / "table3.csv")
@@ -46,6 +47,15 @@ def test_figures_tables_and_report_written(out):
     for claim in claims.claim:
         assert claim in text
     assert "NOT fixed-time" in text
+
+
+def test_montecarlo_table_has_the_three_controllers(out):
+    mc = pd.read_csv(out / "montecarlo.csv")
+    assert list(mc.controller) == ["FTDO-ISMC", "NTSMC", "BSMC"]
+    assert (mc.trials == 8).all()
+    ftdo = mc.iloc[0]
+    assert ftdo["max |d_lumped - d| (mismatch)"] > 0.01  # the mismatch is in d_lumped
+    assert ftdo["max |z2 - d_lumped| after 1 s"] < 0.05
 
 
 def test_sweep_spans_four_decades_and_grows(out):

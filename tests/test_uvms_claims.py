@@ -196,3 +196,13 @@ def test_case_out_of_range_is_refused_naming_the_rule():
 
     with pytest.raises(SettingError, match="case must be 1..3"):
         prepare("uvms/table3", "ftdo-ismc", {"case": 4})
+
+
+def test_montecarlo_frame_on_synthetic_trials():
+    e = np.stack([np.repeat((a * np.exp(-T))[:, None], 6, axis=1) for a in (0.1, 0.2)])
+    ds = xr.Dataset(
+        {"e": (("trial", "time", "e_component"), e)}, coords={"time": T, "trial": [0, 1]}
+    )
+    df = rep.montecarlo_frame({"ntsmc": ds})
+    assert df.loc[0, "IAE x mean [m s]"] == pytest.approx(0.15, rel=1e-3)
+    assert df.loc[0, "trials"] == 2 and "max |z2 - d_lumped| after 1 s" not in df

@@ -10,6 +10,7 @@ Gap-filling choices: docs/assumptions.md (UVMS).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -87,7 +88,10 @@ SPREAD_SPECS: dict[str, RunSpec] = {
     **{n: RunSpec(ICS, "ftdo-ismc", {"case": k + 1}) for k, n in enumerate(IC_NAMES)},
     **{f"t3-{c}": RunSpec(TABLE3, c) for c in NAMES},
 }
-N_BASE = len(RUNS)
+# beyond the paper (issue 10): uvms/montecarlo, true plant x U(0.8, 1.2), random phases,
+# each controller on the same trials (one seed), the controllers on the nominal model
+MC_SCENARIO, MC_TRIALS, MC_SEED = "uvms/montecarlo", 8, 10
+N_BASE = len(RUNS) + len(NAMES)
 N_RUNS = N_BASE + len(SPREAD_SPECS)  # the progress total with --claims-trials > 0
 
 
@@ -532,9 +536,10 @@ def sweep_run(values: Mapping[str, Any]) -> tuple[TrialRun, dict[str, Any]]:
     sys = reaching_system(values)
     res = verify_bound(sys)
     reach = np.asarray(res["settling_times"], float)
-    order = np.argsort(reach[:, 0])
-    mags = np.unique(reach[order, 0])
-    worst = np.array([reach[reach[:, 0] == m, 1].max() for m in mags])
+    key = np.round(np.log10(reach[:, 0]), 9)  # one magnitude, many directions (ulp apart)
+    groups = np.unique(key)
+    mags = 10.0**groups
+    worst = np.array([reach[key == g, 1].max() for g in groups])
     settle_t = sliding_sweep(values)
     ds = xr.Dataset(
         {
@@ -600,6 +605,26 @@ def consistency_frame(got: Mapping[str, Run]) -> pd.DataFrame:
                     / 15.5**2,
                 }
             )
+    return pd.DataFrame(rows)
+
+
+def montecarlo_frame(trials: Mapping[str, xr.Dataset]) -> pd.DataFrame:
+    """Per controller over the Monte Carlo trials: IAE of e_x, e_y, e_z (mean, sd), the worst
+    |e_xyz| after 10 s and, for FTDO-ISMC, the worst |z2 - d_lumped| after 1 s."""
+    rows = []
+    for c, ds in trials.items():
+        e = ds.e.isel(e_component=slice(0, 3))
+        v = np.asarray(iae(e).transpose("trial", ...).values, float)
+        row: dict[str, Any] = {"controller": NAMES[c], "trials": int(ds.sizes["trial"])}
+        for i, ax in enumerate(AXES):
+            row[f"IAE {ax} mean [m s]"] = float(v[:, i].mean())
+            row[f"IAE {ax} sd [m s]"] = float(v[:, i].std(ddof=1)) if len(v) > 1 else math.nan
+        row["max |e_xyz| after 10 s [m]"] = float(np.abs(e.sel(time=slice(10.0, None))).max())
+        if "z2" in ds:
+            err = np.abs(ds.z2 - ds.d_lumped.values).sel(time=slice(1.0, None))
+            row["max |z2 - d_lumped| after 1 s"] = float(err.max())
+            row["max |d_lumped - d| (mismatch)"] = float(np.abs(ds.d_lumped - ds.d.values).max())
+        rows.append(row)
     return pd.DataFrame(rows)
 
 
@@ -766,7 +791,21 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
             checks, claims, SPREAD_SPECS, claims_trials, rdir / "claims", runs=runs
         )
 
+    mc = {
+        c: runs.montecarlo(
+            MC_SCENARIO,
+            MC_TRIALS,
+            rdir / "montecarlo" / c,
+            controller=c,
+            seed=MC_SEED,
+            scheduler="synchronous",
+        )
+        for c in NAMES
+    }
+
     runs.stage("writing", "figures and tables")
+    mc_t = montecarlo_frame(mc)
+    mc_t.to_csv(out / "montecarlo.csv", index=False)
     ds = got["ics"].dataset
     figure_path(ds, out / "fig_path.png")
     figure_components(ds, "e", "e1", "Position errors e1 = eta - eta_d", out / "fig_e1.png")
@@ -865,6 +904,15 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
     doc.heading("Chattering")
     doc.table(chatter)
     doc.image("fig_tau.png", "tau of the three controllers")
+    doc.heading("Monte Carlo (beyond the paper)")
+    doc.text(
+        f"uvms/montecarlo, {MC_TRIALS} trials (seed {MC_SEED}, the same trials for each "
+        "controller): every mass and Table 1 hydrodynamic coefficient of the true plant x "
+        "U(0.8, 1.2), disturbance phases U(0, 2 pi); the controllers keep the nominal model, "
+        "so the mismatch joins the lumped disturbance d_lumped the FTDO estimates. Not a claim "
+        "of the paper: no verdict, numbers only."
+    )
+    doc.table(mc_t)
     doc.heading("Fixed-time or not")
     doc.text(
         "Phase 1 (observer, L87-L89): its Lyapunov argument is unsound (V_o holds only eps1) "
