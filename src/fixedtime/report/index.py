@@ -26,9 +26,15 @@ def _natural(name: str) -> list[Any]:
     return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", name)]
 
 
+# the dimension a paper's law works in, for the bounds with a key ``n`` (vector norms)
+PAPER_DIMENSION = {"space-manipulator-dobftsmc": 7}
+
+
 def bound_checks(paper: str, points: int = QUICK_POINTS) -> list[dict[str, Any]]:
-    """The paper's settling-time theorems (default parameters) checked by simulation from
-    ``points`` initial states in 1e-6..1e6, as ``fixedtime bound NAME --points N``."""
+    """The paper's settling-time theorems (default parameters, in the dimension the law
+    uses) checked by simulation from ``points`` initial states in 1e-6..1e6, as
+    ``fixedtime bound NAME --points N``: ``label`` says "not a bound (as printed)" where the
+    printed bound is exceeded, with the corrected bound beside it."""
     from fixedtime.analysis.settling import default_initial_states, verify_bound
     from fixedtime.core.fixed_time import SYSTEMS
 
@@ -36,14 +42,17 @@ def bound_checks(paper: str, points: int = QUICK_POINTS) -> list[dict[str, Any]]
     for name, cls in SYSTEMS.items():
         if cls.paper != paper:
             continue
-        r = verify_bound(cls(), default_initial_states(points))
+        kw = {"n": PAPER_DIMENSION[paper]} if "n" in cls.keys and paper in PAPER_DIMENSION else {}
+        r = verify_bound(cls(**kw), default_initial_states(points))
         rows.append(
             {
-                "bound": name,
+                "bound": name + (f" (n = {kw['n']})" if kw else ""),
                 "equation": cls.equation,
                 "bound_s": r["bound"],
                 "worst_ratio": r["max_settling_time"] / r["bound"],
                 "holds": r["holds"],
+                "label": r.get("label", "bound" if r["holds"] else "not a bound"),
+                "corrected_s": r.get("corrected_bound"),
                 "points": points,
             }
         )
@@ -149,6 +158,7 @@ def index_document(root: Path, summaries: list[dict[str, Any]]) -> Document:
                 "claims held": yes,
                 "not held": no,
                 "n/a": na,
+                "flagged": sum(bool(c.get("flagged")) for c in rec["claims"]),
                 "bounds hold": f"{sum(b['holds'] for b in rec['bounds'])}/{len(rec['bounds'])}",
                 "runs": len(rec["runs"]),
                 "reproduction wall [s]": _seconds(rec.get("reproduce_wall_s")),
@@ -166,6 +176,14 @@ def index_document(root: Path, summaries: list[dict[str, Any]]) -> Document:
         if failed:
             doc.text("Not held:")
             doc.bullets(failed)
+        flagged = [
+            f"{c['claim']} ({c['source']}): {100 * c['fraction']:.0f} % of {c['trials']} trials"
+            for c in rec["claims"]
+            if c.get("flagged")
+        ]
+        if flagged:
+            doc.text("Flagged (hold at the paper's setting, in under half of the trials):")
+            doc.bullets(flagged)
         thumbs = []
         for name in rec["figures"]:
             size = thumb_size(png_size(root / key / name))
@@ -183,12 +201,19 @@ def index_document(root: Path, summaries: list[dict[str, Any]]) -> Document:
                         "bound [s]": [b["bound_s"] for b in rec["bounds"]],
                         "worst measured / bound": [b["worst_ratio"] for b in rec["bounds"]],
                         "holds": ["yes" if b["holds"] else "NO" for b in rec["bounds"]],
+                        "label": [b.get("label", "") for b in rec["bounds"]],
+                        "corrected bound [s]": [
+                            "" if b.get("corrected_s") is None else b["corrected_s"]
+                            for b in rec["bounds"]
+                        ],
                     }
                 )
             )
             doc.text(
                 f"Measured by simulation from {rec['bounds'][0]['points']} initial states in "
-                "1e-6..1e6 (fixedtime bound NAME runs 25)."
+                "1e-6..1e6 (fixedtime bound NAME runs 25), each on the system its proof "
+                "reduces to (scalar, or the n-dimensional law with its vector norms); whether "
+                "the closed loop meets it is decided in the paper's report."
             )
         doc.heading("Run times", 3)
         times = [
