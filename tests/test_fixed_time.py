@@ -17,7 +17,7 @@ XS = np.concatenate([-np.logspace(-6, 6, 41), np.logspace(-6, 6, 41)])
 
 
 def test_registry_metadata():
-    assert len(ft.SYSTEMS) == 11
+    assert len(ft.SYSTEMS) == 12 and "uvms-reaching" in ft.SYSTEMS
     for name, cls in ft.SYSTEMS.items():
         s = cls()
         assert s.name == name and cls.paper and cls.equation

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -145,7 +146,12 @@ _json = st.recursive(
 )
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=int(os.environ.get("SCHEMA_EXAMPLES", "300")),  # 4000 pass locally
+    deadline=None,
+    derandomize=bool(os.environ.get("CI")),  # CI: the same examples every run
+    suppress_health_check=[HealthCheck.too_slow],
+)
 @given(st.sampled_from(KEYS), _json)
 def test_any_json_value_is_refused_or_built(case, value):
     """Property: any JSON value for any key is refused with our message or built."""

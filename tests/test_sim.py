@@ -231,3 +231,9 @@ def test_non_finite_is_caught():
 def test_bad_initial_state_refused():
     with pytest.raises(ParameterError, match="x0 must have 2 components"):
         simulate(_loop(), np.zeros(3), SimConfig(1.0, 0.1))
+
+
+def test_a_horizon_with_no_finite_step_count_is_refused():
+    """t_final / dt overflowing to inf (found by the schema's Hypothesis property)."""
+    with pytest.raises(ParameterError, match="finite number of steps"):
+        SimConfig(t_final=1.797693134862316e305, dt=1e-3)

@@ -20,6 +20,7 @@ and why. Other trials of a batch go on.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
@@ -59,7 +60,7 @@ class ClosedLoop:
 
 def _on_grid(value: float, step: float) -> bool:
     n = value / step
-    return abs(n - round(n)) <= 1e-9 * max(1.0, abs(n))
+    return math.isfinite(n) and abs(n - round(n)) <= 1e-9 * max(1.0, abs(n))
 
 
 @dataclass(frozen=True)
@@ -78,6 +79,11 @@ class SimConfig:
     def __post_init__(self) -> None:
         require(self.dt > 0, "dt", f"be > 0 (got {self.dt})")
         require(self.t_final > self.t0, "t_final", f"exceed t0 = {self.t0} (got {self.t_final})")
+        require(
+            math.isfinite((self.t_final - self.t0) / self.dt),
+            "t_final",
+            f"give a finite number of steps (t_final - t0) / dt (got {self.t_final} / {self.dt})",
+        )
         require(self.mode in ("continuous", "sampled"), "mode", "be 'continuous' or 'sampled'")
         require(self.method in STEPPERS, "method", f"be one of {sorted(STEPPERS)}")
         step = self.step
