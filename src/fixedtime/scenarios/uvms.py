@@ -19,6 +19,7 @@ with ``--set KEY=VALUE``; ``fixedtime params ID`` lists them; every gap is a row
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -537,55 +538,44 @@ def _spread(v: Mapping[str, Any], rng: np.random.Generator) -> dict[str, Any]:
 
 # ----------------------------------------------------------------------------- scenarios
 _CONTROLLERS = ("ftdo-ismc", "ntsmc", "bsmc")
+# what the three experiments share: paper, family, build, model context, metrics, the
+# Monte Carlo sampler, the claims distribution and the derived lumped disturbance
+_scenario = functools.partial(
+    Scenario,
+    paper=PAPER,
+    family=FAMILY,
+    build=_build,
+    context=_context,
+    metrics=_metrics,
+    sample=_sample,
+    derive=with_lumped_disturbance,
+    spread=_spread,
+)
 ICS = register_scenario(
-    Scenario(
+    _scenario(
         id="uvms/ics",
-        paper=PAPER,
         title="Three initial states, helical path, FTDO-ISMC (L133-L137)",
-        family=FAMILY,
         params=_common("all"),
         paper_controllers=("ftdo-ismc",),
         default_controller="ftdo-ismc",
-        build=_build,
-        context=_context,
-        metrics=_metrics,
-        sample=_sample,
-        derive=with_lumped_disturbance,
-        spread=_spread,
     )
 )
 TABLE3 = register_scenario(
-    Scenario(
+    _scenario(
         id="uvms/table3",
-        paper=PAPER,
         title="Table 3: FTDO-ISMC vs NTSMC vs BSMC, IAE and ITAE over 20 s (L138-L144)",
-        family=FAMILY,
         params=_common(1),
         paper_controllers=_CONTROLLERS,
         default_controller="ftdo-ismc",
-        build=_build,
-        context=_context,
-        metrics=_metrics,
-        sample=_sample,
-        derive=with_lumped_disturbance,
-        spread=_spread,
     )
 )
 MONTECARLO = register_scenario(
-    Scenario(
+    _scenario(
         id="uvms/montecarlo",
-        paper=PAPER,
         title="Monte Carlo (beyond the paper): true plant x U(0.8, 1.2), random phases",
-        family=FAMILY,
         params={**_common(1), "output_dt": Param(1e-2, "s", OURS, "logging interval", positive())},
         paper_controllers=_CONTROLLERS,
         default_controller="ftdo-ismc",
-        build=_build,
-        context=_context,
-        metrics=_metrics,
-        sample=_sample,
-        derive=with_lumped_disturbance,
-        spread=_spread,
     )
 )
 
