@@ -305,3 +305,54 @@ def test_matched_gains_are_the_nftbs_linearisation_at_the_origin():
         np.testing.assert_allclose(-np.asarray(de), pid[kp], rtol=1e-5)
         np.testing.assert_allclose(-np.asarray(ded), pid[kd], rtol=1e-5)
     assert g["c1"] == pytest.approx((12.2,) * 3) and g["c2_r"] == pytest.approx((121.5,) * 3)
+
+
+@pytree_dataclass
+class EulerOfRate:
+    """The controller behind it without its ``update``: the loop steps z + Ts * derivative,
+    which is how the implicit TD/FTDO steps ran before the discrete-time contract."""
+
+    inner: QuadrotorNFTBS
+
+    @property
+    def sample_time(self):
+        return self.inner.sample_time
+
+    def init(self, t0, y0, ref0):
+        return self.inner.init(t0, y0, ref0)
+
+    def output(self, t, z, y, ref):
+        return self.inner.output(t, z, y, ref)
+
+    def derivative(self, t, z, y, ref, u_applied):
+        return self.inner.derivative(t, z, y, ref, u_applied)
+
+
+def test_discrete_update_equals_the_euler_of_its_rate_to_rounding():
+    """The implicit steps through ``update(t, z, y, ref, u) -> z+`` give the trajectory of
+    the former rate encoding (z+ - z) / Ts multiplied back by Ts, to rounding."""
+    cfg = SimConfig(t_final=3.0, dt=CTRL_DT, mode="sampled", control_dt=CTRL_DT, output_dt=0.01)
+    ctrl = QuadrotorNFTBS(sample_time=CTRL_DT)
+    lps = [loop(ctrl, TRACK, DIST), loop(EulerOfRate(ctrl), TRACK, DIST)]
+    x0 = x0_at(TRACK.trajectory(0.0).position + jnp.asarray([0.3, -0.2, 0.1]))
+    a, b = (simulate_batch(stack([lp]), x0[None], cfg) for lp in lps)
+    for name in ("e_eta", "e_rho", "d_hat_eta", "u"):
+        x, y = np.asarray(a.signals[name]), np.asarray(b.signals[name])
+        scale = max(1.0, float(np.max(np.abs(y))))
+        assert np.max(np.abs(x - y)) <= 1e-9 * scale, name
+    z_next = ctrl.update(0.0, *_first_sample(ctrl, x0))
+    z_rate = ctrl.derivative(0.0, *_first_sample(ctrl, x0))
+    z0 = _first_sample(ctrl, x0)[0]
+    euler = jax.tree_util.tree_map(lambda a, b: a + CTRL_DT * b, z0, z_rate)
+    for p, q in zip(jax.tree_util.tree_leaves(z_next), jax.tree_util.tree_leaves(euler)):
+        np.testing.assert_allclose(p, q, rtol=1e-12, atol=1e-12)
+
+
+def _first_sample(ctrl, x0):
+    from fixedtime.sim.loop import initial_state
+
+    lp = loop(ctrl, TRACK, DIST)
+    _, z0, r0 = initial_state(lp, x0)
+    y = lp.plant.measure(0.0, x0, lp.disturbance(0.0))
+    ref, _ = lp.reference.output(0.0, r0, y)
+    return z0, y, ref, jnp.zeros(4)

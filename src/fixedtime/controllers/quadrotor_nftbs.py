@@ -515,16 +515,41 @@ class QuadrotorNFTBS:
         u_applied: Array,
     ) -> NFTBSState:
         """Eq. 11, 15, 18, 19, 23, 26. Uses the commanded (nominally saturated) inputs, never
-        ``u_applied``: the controller does not know E (the failure is in Delta)."""
-        return self._rate(self._law(z, y, ref), z, y)
+        ``u_applied``: the controller does not know E (the failure is in Delta). With a
+        sample time this is (z+ - z) / Ts of :meth:`update`."""
+        k = self._law(z, y, ref)
+        if self.sample_time is None:
+            return self._rate(k, z, y)
+        ts = self.sample_time
+        return jax.tree_util.tree_map(lambda a, b: (a - b) / ts, self._next(k, z, y), z)
 
     def output_and_rate(
         self, t: Array, z: NFTBSState, y: QuadrotorMeasurement, ref: QuadrotorReference
     ) -> tuple[Array, dict[str, Array], Any]:
-        """output and derivative from one evaluation of the law (see the loop)."""
+        """output and derivative from one evaluation of the law (continuous time)."""
         k = self._law(z, y, ref)
         u, signals = self._output(k, z)
         return u, signals, lambda u_applied: self._rate(k, z, y)
+
+    def update(
+        self,
+        t: Array,
+        z: NFTBSState,
+        y: QuadrotorMeasurement,
+        ref: QuadrotorReference,
+        u_applied: Array,
+    ) -> NFTBSState:
+        """The states at the next sample (sampled-data, ``sample_time`` = control_dt): the
+        TDs and FTDOs stepped implicitly to this sample, xi by its linearly implicit step."""
+        return self._next(self._law(z, y, ref), z, y)
+
+    def output_and_update(
+        self, t: Array, z: NFTBSState, y: QuadrotorMeasurement, ref: QuadrotorReference
+    ) -> tuple[Array, dict[str, Array], Any]:
+        """output and update from one evaluation of the law (see the loop)."""
+        k = self._law(z, y, ref)
+        u, signals = self._output(k, z)
+        return u, signals, lambda u_applied: self._next(k, z, y)
 
     def _output(self, k: dict, z: NFTBSState) -> tuple[Array, dict[str, Array]]:
         u = jnp.concatenate([k["u_f_cmd"][None], k["tau"]])
@@ -549,44 +574,42 @@ class QuadrotorNFTBS:
         )
         return u, signals
 
-    def _rate(self, k: dict, z: NFTBSState, y: QuadrotorMeasurement) -> NFTBSState:
+    def _xi_rates(self, k: dict, z: NFTBSState) -> tuple[Array, Array]:
+        """Eq. 18 and 26 (linearly implicit over the sample when ``sample_time`` is set)."""
         ge, gr = self.eta, self.rho
+        return (
+            xi_derivative(
+                z.xi_eta, k["e2_eta"], k["delta_u_eta"], ge.k31, ge.k32, ge.p, ge.delta,
+                self.sample_time,
+            ),
+            xi_derivative(
+                z.xi_rho, k["e2_rho"], k["delta_tau"], gr.k31, gr.k32, gr.p, gr.delta,
+                self.sample_time,
+            ),
+        )  # fmt: skip
+
+    def _rate(self, k: dict, z: NFTBSState, y: QuadrotorMeasurement) -> NFTBSState:
+        """Continuous-time rates of every state (explicit Euler when sampled)."""
         zeros = jnp.zeros(3)
-        if self._implicit:  # the loop's Euler step lands on the states at this sample
-            ts = self.sample_time
-            new = NFTBSState(*k["states"], z.xi_eta, z.xi_rho, k["b_eta"], k["b_rho"])
-            rates = jax.tree_util.tree_map(lambda a, b: (a - b) / ts, new, z)
-        else:
-            rates = NFTBSState(
-                obs_eta=ftdo_derivative(self.obs_eta, z.obs_eta, y.position, k["b_eta"]),
-                obs_rho=ftdo_derivative(self.obs_rho, z.obs_rho, y.euler, k["b_rho"]),
-                td_eta=self.td_eta.derivative(z.td_eta, k["alpha_eta"]),
-                td_rho=self.td_rho.derivative(z.td_rho, k["alpha_rho"]),
-                td_att=self.td_att.derivative(z.td_att, k["att_d"]),
-                xi_eta=zeros,
-                xi_rho=zeros,
-                b_eta=zeros,
-                b_rho=zeros,
-            )
-        return rates._replace(
-            xi_eta=xi_derivative(
-                z.xi_eta,
-                k["e2_eta"],
-                k["delta_u_eta"],
-                ge.k31,
-                ge.k32,
-                ge.p,
-                ge.delta,
-                self.sample_time,
-            ),
-            xi_rho=xi_derivative(
-                z.xi_rho,
-                k["e2_rho"],
-                k["delta_tau"],
-                gr.k31,
-                gr.k32,
-                gr.p,
-                gr.delta,
-                self.sample_time,
-            ),
+        xi_eta, xi_rho = self._xi_rates(k, z)
+        return NFTBSState(
+            obs_eta=ftdo_derivative(self.obs_eta, z.obs_eta, y.position, k["b_eta"]),
+            obs_rho=ftdo_derivative(self.obs_rho, z.obs_rho, y.euler, k["b_rho"]),
+            td_eta=self.td_eta.derivative(z.td_eta, k["alpha_eta"]),
+            td_rho=self.td_rho.derivative(z.td_rho, k["alpha_rho"]),
+            td_att=self.td_att.derivative(z.td_att, k["att_d"]),
+            xi_eta=xi_eta,
+            xi_rho=xi_rho,
+            b_eta=zeros,
+            b_rho=zeros,
+        )
+
+    def _next(self, k: dict, z: NFTBSState, y: QuadrotorMeasurement) -> NFTBSState:
+        """The states at the next sample (``sample_time`` set)."""
+        ts = self.sample_time
+        if not self._implicit:
+            return jax.tree_util.tree_map(lambda a, b: a + ts * b, z, self._rate(k, z, y))
+        xi_eta, xi_rho = self._xi_rates(k, z)
+        return NFTBSState(
+            *k["states"], z.xi_eta + ts * xi_eta, z.xi_rho + ts * xi_rho, k["b_eta"], k["b_rho"]
         )

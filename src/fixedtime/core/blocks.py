@@ -18,7 +18,7 @@ The closed loop, in the order the simulator evaluates it at time ``t``::
     u, cs    = controller.output(t, z, y, ref)         # commanded input and signals
     u_app    = actuator(t, u)                          # saturation, loss of effectiveness
     xdot     = plant.dynamics(t, x, u_app, w)
-    zdot     = controller.derivative(t, z, y, ref, u_app)
+    zdot     = controller.derivative(t, z, y, ref, u_app)  # or z_next = controller.update(...)
     rdot     = reference.derivative(t, r, y)
 """
 
@@ -34,11 +34,14 @@ Signals = dict[str, Array]
 
 @dataclass(frozen=True)
 class SignalInfo:
-    """Unit (SI) and component labels of a logged signal."""
+    """Unit (SI) and component labels of a logged signal. ``leading`` names the signal's
+    first non-time axes (e.g. ``("follower",)`` for one row per follower of a formation);
+    the remaining axis, if one, is ``<name>_component`` labelled by ``components``."""
 
     unit: str = ""
     components: tuple[str, ...] | None = None
     description: str = ""
+    leading: tuple[str, ...] = ()
 
 
 @runtime_checkable
@@ -75,6 +78,11 @@ class Controller(Protocol):
     ``rate(u_applied)`` equal to ``derivative(t, z, y, ref, u_applied)``, for laws whose
     output and state rate share expensive terms; the loop then evaluates them once
     (:func:`fixedtime.sim.loop.controller_output_and_rate`).
+
+    Discrete time: a controller with a ``sample_time`` (not None) may define
+    ``update(t, z, y, ref, u_applied) -> z_next`` (and ``output_and_update(t, z, y, ref)
+    -> (u, signals, next)``); the sampled loop then uses it instead of the Euler step
+    z + Ts * derivative (:func:`fixedtime.sim.loop.controller_output_and_next`).
     """
 
     def init(self, t0: Array, y0: Any, ref0: Any) -> Any: ...

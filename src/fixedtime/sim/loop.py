@@ -8,7 +8,10 @@ Two modes share the same blocks (see :mod:`fixedtime.core.blocks`):
 * ``sampled``: the controller runs at its own period ``control_dt``; its output is held
   (zero-order hold) while the plant is stepped by ``substeps`` RK4 steps of ``dt``;
   controller and reference states are stepped once a sample by explicit Euler (the
-  quadrotor paper, Sec. 4: plant RK4, controller Euler, 200 Hz).
+  quadrotor paper, Sec. 4: plant RK4, controller Euler, 200 Hz), or, for a controller
+  with a sample time that defines ``update(t, z, y, ref, u_applied) -> z_next`` (a
+  discrete-time system, as python-control's), by that update (implicit steps, delay
+  buffers, anything that is not a rate).
 
 Known event times (``SimConfig.events``) must lie on the step grid; blocks switch on
 half-open intervals ``t >= t_on``, and the integrator never straddles a switch.
@@ -158,6 +161,29 @@ def controller_output_and_rate(
     return u, signals, lambda ua: controller.derivative(t, z, y, ref, ua)
 
 
+def controller_output_and_next(
+    controller: Any, t: Array, z: Any, y: Any, ref: Any, ts: Array
+) -> tuple[Array, dict, Callable[[Array], Any]]:
+    """(u, signals, next) with next(u_applied) the controller state at the next sample.
+
+    A block with a ``sample_time`` (not None) may give ``update(t, z, y, ref, u_applied)``
+    (and ``output_and_update(t, z, y, ref)`` sharing the law's work): it is then a
+    discrete-time system and the loop (sampled mode, ``control_dt == sample_time``) uses
+    its update. Any other block is stepped by explicit Euler of its rate,
+    z + ts * derivative.
+    """
+    if getattr(controller, "sample_time", None) is not None:
+        own = getattr(controller, "output_and_update", None)
+        if own is not None:
+            return own(t, z, y, ref)
+        update = getattr(controller, "update", None)
+        if update is not None:
+            u, signals = controller.output(t, z, y, ref)
+            return u, signals, lambda ua: update(t, z, y, ref, ua)
+    u, signals, rate = controller_output_and_rate(controller, t, z, y, ref)
+    return u, signals, lambda ua: jax.tree_util.tree_map(lambda a, b: a + ts * b, z, rate(ua))
+
+
 def _evaluate(loop: ClosedLoop, t: Array, x: Array, z: Any, r: Any):
     w = loop.disturbance(t)
     y = loop.plant.measure(t, x, w)
@@ -197,8 +223,12 @@ def _continuous_step(loop: ClosedLoop, cfg: SimConfig, t: Array, t1: Array, stat
 
 def _sampled_step(loop: ClosedLoop, cfg: SimConfig, t: Array, t1: Array, state: tuple):
     x, z, r = state
-    w, y, ref, u, ua, _, _, zdot_fn = _evaluate(loop, t, x, z, r)
-    h = (t1 - t) / cfg.substeps
+    Ts = t1 - t
+    w = loop.disturbance(t)
+    y = loop.plant.measure(t, x, w)
+    ref, _ = loop.reference.output(t, r, y)
+    u, _, z_next = controller_output_and_next(loop.controller, t, z, y, ref, Ts)
+    h = Ts / cfg.substeps
 
     def plant_field(tt, xx):
         return loop.plant.dynamics(tt, xx, loop.actuator(tt, u), loop.disturbance(tt))
@@ -209,10 +239,8 @@ def _sampled_step(loop: ClosedLoop, cfg: SimConfig, t: Array, t1: Array, state: 
         return STEPPERS[cfg.method](plant_field, ta, xx, tb - ta, tb), None
 
     x1, _ = jax.lax.scan(sub, x, jnp.arange(cfg.substeps))
-    Ts = t1 - t
-    zdot = zdot_fn()
+    z1 = z_next(loop.actuator(t, u))
     rdot = loop.reference.derivative(t, r, y)
-    z1 = jax.tree_util.tree_map(lambda a, b: a + Ts * b, z, zdot)
     r1 = jax.tree_util.tree_map(lambda a, b: a + Ts * b, r, rdot)
     return (x1, z1, r1)
 
