@@ -30,7 +30,7 @@ from fixedtime.controllers.uvms_baselines import (
 )
 from fixedtime.controllers.uvms_ismc import IsmcGains, UvmsFtdoIsmc
 from fixedtime.core.functions import sig
-from fixedtime.core.pytree import replace
+from fixedtime.core.pytree import replace, stack
 from fixedtime.core.validate import ParameterError
 from fixedtime.disturbances.uvms import UvmsDisturbance
 from fixedtime.observers.ftdo import FTDO, FTDOState
@@ -38,8 +38,9 @@ from fixedtime.observers.ured import URED, UREDState
 from fixedtime.plants import uvms
 from fixedtime.plants.actuators import IdealActuator
 from fixedtime.references.uvms import HelixReference
+from fixedtime.report import uvms as rep
 from fixedtime.sim.integrators import integrate
-from fixedtime.sim.loop import ClosedLoop, SimConfig, simulate
+from fixedtime.sim.loop import ClosedLoop, SimConfig, simulate, simulate_batch
 
 P = uvms.UvmsParams()
 REF = HelixReference()
@@ -194,21 +195,37 @@ def _loop(controller, plant_params=P):
 
 def test_full_plant_ismc_reproduces_the_decoupled_error_system():
     """Notes Sec. 1.8: with the exact model the task error is independent of the plant.
-    Run on a perturbed plant (model = plant) so nothing is tuned to the defaults."""
+    Run on a perturbed plant (model = plant) so nothing is tuned to the defaults, from
+    IC1 (moving) and from e1(0) = 1 cm and 100 m in x: the two ends of the report's
+    four-decade sweep, whose reduced one-channel loop must be what the full plant does."""
     true = replace(P, m_vehicle=61.0, added_mass=(25.0, 22.0, 40.0, 11.0, 0.7, 0.1))
-    eta_dot0 = jnp.array([0.3, -0.3, 0.2, 0.0, 0.0, 0.0])
-    x0 = uvms.initial_state(true, jnp.asarray(IC1), eta_dot0)
-    cfg = SimConfig(t_final=3.0, dt=1e-3, output_dt=0.01)
-    out = simulate(_loop(UvmsFtdoIsmc(model=true), true), x0, cfg)
-    assert int(out.status) == 0
     r0 = REF.trajectory(0.0)
-    ts, (e1, *_rest) = _error_oracle(IC1 - r0.eta, eta_dot0 - r0.eta_dot, 1e-3, 3000)
-    e1 = np.asarray(e1)[::10]
-    got = np.asarray(out.signals["e"])
-    assert np.max(np.abs(got - e1)) < 1e-4, np.max(np.abs(got - e1))
-    assert np.max(np.abs(got[0])) > 0.1 and np.max(np.abs(got[-1])) < 5e-3  # it converged
-    z2_err = np.abs(np.asarray(out.signals["z2"]) - np.asarray(out.signals["d"]))
+    eta_dot0 = jnp.array([0.3, -0.3, 0.2, 0.0, 0.0, 0.0])
+    e0 = [IC1 - r0.eta, np.eye(6)[0] * 0.01, np.eye(6)[0] * 100.0]
+    ed0 = [eta_dot0 - r0.eta_dot, np.zeros(6), np.zeros(6)]
+    x0s = jnp.stack(
+        [uvms.initial_state(true, r0.eta + e, r0.eta_dot + ed) for e, ed in zip(e0, ed0, strict=True)]
+    )
+    cfg = SimConfig(t_final=15.0, dt=1e-3, output_dt=0.01)
+    lp = _loop(UvmsFtdoIsmc(model=true), true)
+    out = simulate_batch(stack([lp] * 3), x0s, cfg)
+    assert np.all(np.asarray(out.status) == 0)
+    t = np.asarray(out.time)
+    for j in range(3):
+        ts, (e1, *_rest) = _error_oracle(jnp.asarray(e0[j]), jnp.asarray(ed0[j]), 1e-3, 15000)
+        got = np.asarray(out.signals["e"][j])
+        err = np.max(np.abs(got - np.asarray(e1)[::10]))
+        assert err < 1e-4, (j, err)  # at 100 m: 1e-6 of the initial error
+        assert np.max(np.abs(got[0])) >= 0.01 and np.max(np.abs(got[-1])) < 1e-3  # converged
+    z2_err = np.abs(np.asarray(out.signals["z2"][0]) - np.asarray(out.signals["d"][0]))
     assert np.max(z2_err[100:]) < 0.05  # the FTDO estimates d within the first second
+    # the report's reduced sweep (observer converged) settles where the full plant does
+    settle = t[np.where(np.abs(np.asarray(out.signals["e"][2, :, 0])) > 1e-3)[0][-1] + 1]
+    g = UvmsFtdoIsmc(model=true).gains
+    values = {f"ftdo-ismc.{k}": np.atleast_1d(getattr(g, k)) for k in vars(g)}
+    values.update({f"ftdo-ismc.{k}": getattr(g, k) for k in ("alpha1", "alpha2", "mu1", "mu2")})
+    reduced = rep.sliding_sweep(values, (100.0,), band=1e-3, t_final=15.0)[0]
+    assert abs(settle - reduced) <= 0.02 * reduced, (settle, reduced)
 
 
 # ------------------------------------------------------------------------ baselines
