@@ -344,7 +344,9 @@ def test_discrete_update_equals_the_euler_of_its_rate_to_rounding():
     z_rate = ctrl.derivative(0.0, *_first_sample(ctrl, x0))
     z0 = _first_sample(ctrl, x0)[0]
     euler = jax.tree_util.tree_map(lambda a, b: a + CTRL_DT * b, z0, z_rate)
-    for p, q in zip(jax.tree_util.tree_leaves(z_next), jax.tree_util.tree_leaves(euler)):
+    for p, q in zip(
+        jax.tree_util.tree_leaves(z_next), jax.tree_util.tree_leaves(euler), strict=True
+    ):
         np.testing.assert_allclose(p, q, rtol=1e-12, atol=1e-12)
 
 

@@ -204,7 +204,10 @@ def test_full_plant_ismc_reproduces_the_decoupled_error_system():
     e0 = [IC1 - r0.eta, np.eye(6)[0] * 0.01, np.eye(6)[0] * 100.0]
     ed0 = [eta_dot0 - r0.eta_dot, np.zeros(6), np.zeros(6)]
     x0s = jnp.stack(
-        [uvms.initial_state(true, r0.eta + e, r0.eta_dot + ed) for e, ed in zip(e0, ed0, strict=True)]
+        [
+            uvms.initial_state(true, r0.eta + e, r0.eta_dot + ed)
+            for e, ed in zip(e0, ed0, strict=True)
+        ]
     )
     cfg = SimConfig(t_final=15.0, dt=1e-3, output_dt=0.01)
     lp = _loop(UvmsFtdoIsmc(model=true), true)
