@@ -51,14 +51,15 @@ def _t3_run(a: float) -> TrialRun:
     return TrialRun(_ds(e=e, u=e), VALUES)
 
 
-def _sweep_run(settle: float = 3.0, reach: float = 1.0) -> TrialRun:
-    xs, xr_ = np.asarray(rep.SWEEP), np.logspace(-6, 6, 13)
+def _sweep_run(settle: float = 3.0, reach: float = 1.0, obs: float = 1.5) -> TrialRun:
+    xs, xr_, xo = np.asarray(rep.SWEEP), np.logspace(-6, 6, 13), np.asarray(rep.OBS_SWEEP)
     ds = xr.Dataset(
         {
             "settle": ("settle_x0", np.full(len(xs), settle)),
             "reach": ("reach_x0", np.full(13, reach)),
+            "obs": ("obs_x0", np.full(len(xo), obs)),
         },
-        coords={"settle_x0": xs, "reach_x0": xr_},
+        coords={"settle_x0": xs, "reach_x0": xr_, "obs_x0": xo},
     )
     return TrialRun(ds, VALUES)
 
@@ -126,7 +127,8 @@ def test_reaching_bound_verified_by_simulation_in_r6():
 
     res = verify_bound(UvmsReaching(), np.logspace(-4, 4, 5))
     assert res["holds"] and res["corrected_holds"]
-    assert res["max_settling_time"] <= UvmsReaching().exact_supremum()
+    assert res["max_settling_time"] <= res["exact_supremum"] == UvmsReaching().exact_supremum()
+    assert res["max_settling_time"] >= 0.8 * res["exact_supremum"]  # 1.28 s from |s(0)| = 1e4
     one = verify_bound(UvmsReaching(n=1), np.logspace(-4, 4, 5), method="quadrature")
     assert one["max_settling_time"] == pytest.approx(res["max_settling_time"], rel=1e-6)
 
@@ -143,6 +145,21 @@ def test_sliding_sweep_matches_the_notes_and_grows():
     np.testing.assert_allclose(t, [1.28, 3.05], atol=0.02)
     big = rep.sliding_sweep(VALUES, (1.0, 100.0), band=1e-3, t_final=20.0)
     assert big[1] > 3 * big[0]  # finite-time, not fixed-time
+
+
+def test_observer_sweep_is_fixed_time_but_not_within_one_second():
+    """Notes Sec. 3 (cross-check): bounded at about 1.6 s over huge initial errors. Ours,
+    eps2(0) on the x channel: the time saturates over the top two decades, exceeds the
+    1 s of L137 only for large errors, and a smaller kappa4 (sign term below sup |d'| = 1)
+    no longer settles."""
+    t = rep.observer_sweep(VALUES)
+    e = np.asarray(rep.OBS_SWEEP)
+    hi = e >= e.max() / 100.0
+    assert np.polyfit(np.log(e[hi]), np.log(t[hi]), 1)[0] < 0.05
+    assert 1.2 < np.nanmax(t) < 2.0
+    assert np.all(t[e <= 1.0] < 1.0) and t[0] == 0.0
+    weak = dict(VALUES, **{"ftdo-ismc.kappa4": (0.5,) * 6})
+    assert np.isnan(rep.observer_sweep(weak, (1.0,), t_final=3.0)[0])
 
 
 # ----------------------------------------------------------------------------- scenarios

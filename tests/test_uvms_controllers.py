@@ -197,12 +197,14 @@ def test_full_plant_ismc_reproduces_the_decoupled_error_system():
     """Notes Sec. 1.8: with the exact model the task error is independent of the plant.
     Run on a perturbed plant (model = plant) so nothing is tuned to the defaults, from
     IC1 (moving) and from e1(0) = 1 cm and 100 m in x: the two ends of the report's
-    four-decade sweep, whose reduced one-channel loop must be what the full plant does."""
+    four-decade sweep, whose reduced one-channel loop must be what the full plant does.
+    A fourth trial starts the FTDO 100 m/s^2 off in x (z2_0): its estimation time is the
+    report's reduced observer sweep."""
     true = replace(P, m_vehicle=61.0, added_mass=(25.0, 22.0, 40.0, 11.0, 0.7, 0.1))
     r0 = REF.trajectory(0.0)
     eta_dot0 = jnp.array([0.3, -0.3, 0.2, 0.0, 0.0, 0.0])
-    e0 = [IC1 - r0.eta, np.eye(6)[0] * 0.01, np.eye(6)[0] * 100.0]
-    ed0 = [eta_dot0 - r0.eta_dot, np.zeros(6), np.zeros(6)]
+    e0 = [IC1 - r0.eta, np.eye(6)[0] * 0.01, np.eye(6)[0] * 100.0, np.zeros(6)]
+    ed0 = [eta_dot0 - r0.eta_dot] + [np.zeros(6)] * 3
     x0s = jnp.stack(
         [
             uvms.initial_state(true, r0.eta + e, r0.eta_dot + ed)
@@ -210,8 +212,9 @@ def test_full_plant_ismc_reproduces_the_decoupled_error_system():
         ]
     )
     cfg = SimConfig(t_final=15.0, dt=1e-3, output_dt=0.01)
-    lp = _loop(UvmsFtdoIsmc(model=true), true)
-    out = simulate_batch(stack([lp] * 3), x0s, cfg)
+    ctrl = UvmsFtdoIsmc(model=true, z2_0=(0.0,) * 6)
+    loops = [_loop(ctrl, true)] * 3 + [_loop(replace(ctrl, z2_0=(-100.0,) + (0.0,) * 5), true)]
+    out = simulate_batch(stack(loops), x0s, cfg)
     assert np.all(np.asarray(out.status) == 0)
     t = np.asarray(out.time)
     for j in range(3):
@@ -220,15 +223,22 @@ def test_full_plant_ismc_reproduces_the_decoupled_error_system():
         err = np.max(np.abs(got - np.asarray(e1)[::10]))
         assert err < 1e-4, (j, err)  # at 100 m: 1e-6 of the initial error
         assert np.max(np.abs(got[0])) >= 0.01 and np.max(np.abs(got[-1])) < 1e-3  # converged
-    z2_err = np.abs(np.asarray(out.signals["z2"][0]) - np.asarray(out.signals["d"][0]))
-    assert np.max(z2_err[100:]) < 0.05  # the FTDO estimates d within the first second
-    # the report's reduced sweep (observer converged) settles where the full plant does
+    z2_err = np.abs(np.asarray(out.signals["z2"]) - np.asarray(out.signals["d"]))
+    assert np.max(z2_err[0, 100:]) < 0.05  # the FTDO estimates d within the first second
+    # the report's reduced sweeps (observer converged; observer alone) are what it does
     settle = t[np.where(np.abs(np.asarray(out.signals["e"][2, :, 0])) > 1e-3)[0][-1] + 1]
-    g = UvmsFtdoIsmc(model=true).gains
+    g = ctrl.gains
     values = {f"ftdo-ismc.{k}": np.atleast_1d(getattr(g, k)) for k in vars(g)}
     values.update({f"ftdo-ismc.{k}": getattr(g, k) for k in ("alpha1", "alpha2", "mu1", "mu2")})
     reduced = rep.sliding_sweep(values, (100.0,), band=1e-3, t_final=15.0)[0]
     assert abs(settle - reduced) <= 0.02 * reduced, (settle, reduced)
+    o = ctrl.observer
+    values.update({f"ftdo-ismc.{k}": np.full(6, getattr(o, k)) for k in
+                   ("kappa1", "kappa2", "kappa3", "kappa4", "kappa_cross")})  # fmt: skip
+    values.update({"ftdo-ismc.gamma1": o.gamma1, "ftdo-ismc.gamma2": o.gamma2})
+    t_obs = t[np.where(z2_err[3, :, 0] > rep.OBS_BAND)[0][-1] + 1]
+    want = rep.observer_sweep(values, (100.0,), dt=1e-3)[0]
+    assert t_obs > 1.0 and abs(t_obs - want) <= 0.011, (t_obs, want)
 
 
 # ------------------------------------------------------------------------ baselines

@@ -87,6 +87,8 @@ def bound(
     if "corrected_bound" in result:
         ok = "holds" if result["corrected_holds"] else "VIOLATED"
         typer.echo(f"  corrected bound: {result['corrected_bound']:.6g} s ({ok})")
+    if "exact_supremum" in result:
+        typer.echo(f"  exact supremum over x0 (quadrature): {result['exact_supremum']:.6g} s")
     where = f"{points} x0 in [1e-6, 1e6]"
     if system.dim > 1:
         n_dirs = len(result["settling_times"]) // points

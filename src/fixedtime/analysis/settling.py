@@ -379,8 +379,9 @@ def verify_bound(
     ([[|x0| or ||x0||, T], ...]), "max_settling_time", "holds" (the printed bound holds),
     "label" (:func:`bound_label`); where the system has a ``corrected_bound()``, also
     "corrected_bound" and "corrected_holds"; for ``dim > 1``, "dim" and
-    "initial_states". ``method``: "simulation" (core RK4, to :func:`stop_level`) or
-    "quadrature" (scalar only, to ``target``).
+    "initial_states"; where it has an ``exact_supremum()``, "exact_supremum".
+    ``method``: "simulation" (core RK4, to :func:`stop_level`) or "quadrature" (scalar
+    only, to ``target``).
     """
     dim = system.dim
     if dim > 1:
@@ -415,6 +416,9 @@ def verify_bound(
     if corrected is not None:
         out["corrected_bound"] = float(corrected)
         out["corrected_holds"] = finite and tmax <= float(corrected)
+    exact = getattr(system, "exact_supremum", None)
+    if exact is not None:  # the true supremum over x0 (quadrature): what the bounds bound
+        out["exact_supremum"] = float(exact())
     if dim > 1:
         out["dim"] = dim
         out["initial_states"] = np.asarray(x0, float).tolist()
@@ -436,6 +440,9 @@ def plot_settling(result: dict[str, Any], path: Any, title: str = "") -> None:
     if "corrected_bound" in result:
         c = result["corrected_bound"]
         ax.axhline(c, color="C2", ls=":", label=f"corrected {c:.4g} s")
+    if "exact_supremum" in result:
+        c = result["exact_supremum"]
+        ax.axhline(c, color="k", ls="-.", lw=0.8, label=f"exact supremum {c:.4g} s")
     ax.set_xlabel("|x0|")
     ax.set_ylabel("settling time [s]")
     verdict = result.get("label", "bound" if result["holds"] else "not a bound (as printed)")

@@ -93,6 +93,7 @@ class UvmsFtdoIsmc:
     gains: IsmcGains = IsmcGains()
     observer: FTDO = FTDO()
     model: UvmsParams = UvmsParams()  # the controller's F, G (nominal; L51 "known dynamics")
+    z2_0: float | tuple[float, ...] = 0.0  # initial estimate z2(0) (ours: no prior knowledge)
 
     signal_info: ClassVar[dict[str, SignalInfo]] = {
         "s": SignalInfo("m/s, rad/s", _ETA, "integral sliding variable s (L71)"),
@@ -104,7 +105,7 @@ class UvmsFtdoIsmc:
 
     def init(self, t0: Array, y0: UvmsMeasurement, ref0: TaskReference) -> IsmcState:
         e2 = jnp.asarray(y0.eta_dot) - jnp.asarray(ref0.eta_dot)
-        return IsmcState(jnp.zeros_like(e2), self.observer.init(e2))
+        return IsmcState(jnp.zeros_like(e2), self.observer.init(e2, self.z2_0))
 
     def output_and_rate(self, t: Array, z: IsmcState, y: UvmsMeasurement, ref: TaskReference):
         g = self.gains

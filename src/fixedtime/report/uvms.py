@@ -34,6 +34,7 @@ from fixedtime.analysis.metrics import (  # noqa: E402
 from fixedtime.analysis.settling import verify_bound  # noqa: E402
 from fixedtime.core.fixed_time import UvmsReaching  # noqa: E402
 from fixedtime.core.functions import sig  # noqa: E402
+from fixedtime.disturbances.uvms import UvmsDisturbance  # noqa: E402
 from fixedtime.report.claims import (  # noqa: E402
     Check,
     Run,
@@ -60,6 +61,7 @@ SPREAD_TOL = 0.25  # "nearly identical": (max - min) / mean of the three times <
 FOLLOW_FROM, FOLLOW_TOL = 10.0, 1e-2  # s, m: "followed the desired helical path"
 SWEEP = (0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0)  # m: |e1(0)|, four decades
 SWEEP_BAND = 1e-3  # m
+OBS_SWEEP = tuple(float(x) for x in np.logspace(-2, 4, 13))  # m/s^2: |z2(0) - d(0)|, 6 decades
 FIXED_SLOPE = 0.05  # d ln T / d ln |x0| over the top two decades: fixed time saturates
 CHATTER_FROM = 5.0  # s: after every transient
 AXES = ("x", "y", "z")
@@ -447,7 +449,32 @@ def sweep_checks() -> list[Check]:
         return f
 
     rule = at_most(FIXED_SLOPE, "fixed time: d ln T / d ln |x0| <= 0.05 over the top two decades")
+
+    def obs_note(r: Runs, x: float) -> str:
+        ds = r["sweep"].dataset
+        T, e = np.asarray(ds.obs.values), np.asarray(ds.obs_x0.values)
+        over = e[T > 1.0]
+        return (
+            f"slope {x:.3g} of the time to |z2 - d| <= {OBS_BAND:g} from |z2(0) - d(0)| = "
+            f"{e.min():g} .. {e.max():g} m/s^2 (exact model, L134's steepest channel): "
+            f"bounded at {np.nanmax(T):.2f} s, the fixed-time behaviour L89 states; above the "
+            "1 s of L137 from "
+            + (f"{over.min():g} m/s^2 on" if len(over) else "no initial error in the sweep")
+        )
+
     return [
+        Check(
+            "Observer phase (L87-L89): the FTDO's estimation time is bounded independently "
+            "of the initial estimate error",
+            "L87-L89",
+            slope("obs"),
+            rule,
+            ("sweep",),
+            "",
+            "fixed time T_o",
+            obs_note,
+            grows("obs"),
+        ),
         Check(
             "Reaching phase (L91-L97): the time to s = 0 is bounded independently of s(0)",
             "L97",
@@ -531,6 +558,45 @@ def sliding_sweep(
     return np.asarray(out, float)
 
 
+def observer_sweep(
+    values: Mapping[str, Any],
+    eps0: tuple[float, ...] = OBS_SWEEP,
+    band: float = OBS_BAND,
+    t_final: float = 5.0,
+    dt: float = 1e-4,
+) -> np.ndarray:
+    """Time for |z2 - d| into ``band`` for good from an initial estimate error
+    z2(0) - d(0) = -eps0 (z1(0) = e2(0)), of the FTDO's error dynamics with the exact model
+    (phi cancels, notes Sec. 3) on L134's steepest channel (largest sup |d'|)::
+
+        eps1' = -kappa1 sig^g1(eps1) - kappa2 sig^g2(eps1) + eps2
+        eps2' = -kappa3 sig^(2 g1 - 1)(eps1) - kappa4 sig^(2 g2 - 1)(eps1)
+                - kappa_x sig^(g1 + g2 - 1)(eps1) - d'(t)
+
+    RK4 at ``dt`` (0.1 ms: the sig^2 term is stiff at large errors); NaN where not settled."""
+    dist = UvmsDisturbance()
+    a, w, ph = (np.asarray(v, float) for v in (dist.amplitude, dist.frequency, dist.phase))
+    i = int(np.argmax(a * w))
+    k1, k2, k3, k4, kx = (
+        float(values[f"ftdo-ismc.{k}"][i])
+        for k in ("kappa1", "kappa2", "kappa3", "kappa4", "kappa_cross")
+    )
+    g1, g2 = float(values["ftdo-ismc.gamma1"]), float(values["ftdo-ismc.gamma2"])
+
+    def f(t: Any, x: Any) -> Any:
+        e1, e2 = x
+        d_dot = a[i] * w[i] * jnp.cos(w[i] * t + ph[i])
+        r1 = -k1 * sig(e1, g1) - k2 * sig(e1, g2) + e2
+        r2 = -k3 * sig(e1, 2 * g1 - 1) - k4 * sig(e1, 2 * g2 - 1) - kx * sig(e1, g1 + g2 - 1)
+        return (r1, r2 - d_dot)
+
+    x0 = jnp.asarray(eps0, float)
+    n = int(round(t_final / dt))
+    ts, xs = jax.jit(lambda x: integrate(f, x, 0.0, dt, n))((jnp.zeros_like(x0), -x0))
+    e2, t = np.abs(np.asarray(xs[1])), np.asarray(ts)
+    return np.asarray([_first_time(e2[:, j] <= band, t) for j in range(len(eps0))], float)
+
+
 def sweep_run(values: Mapping[str, Any]) -> tuple[TrialRun, dict[str, Any]]:
     """The ``sweep`` run of the fixed-time checks and the reaching verify_bound result."""
     sys = reaching_system(values)
@@ -545,8 +611,9 @@ def sweep_run(values: Mapping[str, Any]) -> tuple[TrialRun, dict[str, Any]]:
         {
             "settle": ("settle_x0", settle_t),
             "reach": ("reach_x0", worst),
+            "obs": ("obs_x0", observer_sweep(values)),
         },
-        coords={"settle_x0": np.asarray(SWEEP), "reach_x0": mags},
+        coords={"settle_x0": np.asarray(SWEEP), "reach_x0": mags, "obs_x0": np.asarray(OBS_SWEEP)},
     )
     return TrialRun(ds, values), res
 
@@ -753,7 +820,8 @@ def figure_sweep(sweep: xr.Dataset, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(7, 3.8))
     ax.loglog(sweep.settle_x0, sweep.settle, "o-", label=f"e1 into {SWEEP_BAND:g} m (sliding)")
     ax.loglog(sweep.reach_x0, sweep.reach, "s-", ms=3, label="s to 0 (reaching), worst direction")
-    ax.set_xlabel("initial size |e1(0)| [m] or |s(0)|")
+    ax.loglog(sweep.obs_x0, sweep.obs, "^-", ms=3, label=f"|z2 - d| into {OBS_BAND:g} (observer)")
+    ax.set_xlabel("initial size |e1(0)| [m], |s(0)| or |z2(0) - d(0)| [m/s^2]")
     ax.set_ylabel("time [s]")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
@@ -830,6 +898,13 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
         {"|e1(0)| [m]": sw.settle_x0.values, f"e1 into {SWEEP_BAND:g} m [s]": sw.settle.values}
     )
     sweep_t.to_csv(out / "sweep.csv", index=False)
+    obs_t = pd.DataFrame(
+        {
+            "|z2(0) - d(0)| [m/s^2]": sw.obs_x0.values,
+            f"|z2 - d| into {OBS_BAND:g} [s]": sw.obs.values,
+        }
+    )
+    obs_t.to_csv(out / "observer_sweep.csv", index=False)
     bounds_t = pd.DataFrame(
         {
             "quantity": [
@@ -839,6 +914,7 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
                 "measured max reaching time, |s(0)| in 1e-6..1e6, 10 directions in R^6 [s]",
                 "verify_bound label (printed)",
                 "T_o,max (observer)",
+                "measured max observer time, |z2(0) - d(0)| in 1e-2..1e4 m/s^2 [s]",
                 "T_r (sliding, Lemma 2)",
             ],
             "value": [
@@ -848,6 +924,7 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
                 reach_res["max_settling_time"],
                 reach_res["label"],
                 "not computable: c1, c2 undefined and the L87-L89 argument unsound (notes Sec. 3)",
+                float(np.nanmax(sweep.dataset.obs.values)),
                 "finite-time only: grows with the initial error (sweep below)",
             ],
         }
@@ -916,7 +993,9 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
     doc.heading("Fixed-time or not")
     doc.text(
         "Phase 1 (observer, L87-L89): its Lyapunov argument is unsound (V_o holds only eps1) "
-        "and T_o,max has undefined constants; measured only. Phase 2 (reaching, L91-L97): "
+        "and T_o,max has undefined constants, so no bound is computed; measured from initial "
+        "estimate errors over six decades, the time saturates (fixed-time behaviour), but "
+        "above the 1 s of L137 for large errors. Phase 2 (reaching, L91-L97): "
         "fixed-time; bounds as printed and with the norm factor n^((1-mu2)/2) the paper drops, "
         "against the exact per-axis supremum by quadrature and simulation from 1e-6 to 1e6. "
         "Phase 3 (sliding, Lemma 2): finite-time only; its settling grows without bound with "
@@ -925,6 +1004,7 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
     )
     doc.table(bounds_t)
     doc.table(sweep_t)
+    doc.table(obs_t)
     doc.image("fig_sweep.png", "settling against initial size")
     doc.heading("Runs")
     doc.bullets(

@@ -132,6 +132,13 @@ ISMC_KEYS: dict[str, Param] = {
         "1/2 <= gamma2 < 1 (L66 prints 0 < gamma2 < 1; G-18)",
         real(ge=0.5, lt=1, source="L66, G-18"),
     ),
+    "z2_0": Param(
+        _t6(0.0),
+        "m/s^2, rad/s^2",
+        "ours (not given; notes: z2(0) = 0, no prior knowledge)",
+        "initial disturbance estimate z2(0) of the FTDO; z1(0) = e2(0)",
+        vector(N),
+    ),
 }
 _SWITCH: dict[str, Param] = {
     "K": Param(
@@ -167,7 +174,7 @@ def _build_ismc(v: Mapping[str, Any], ctx: Mapping[str, Any]) -> UvmsFtdoIsmc:
         gamma1=float(v["gamma1"]),
         gamma2=float(v["gamma2"]),
     )
-    return UvmsFtdoIsmc(gains=gains, observer=obs, model=ctx["model"])
+    return UvmsFtdoIsmc(gains=gains, observer=obs, model=ctx["model"], z2_0=tuple(v["z2_0"]))
 
 
 def _build_ntsmc(v: Mapping[str, Any], ctx: Mapping[str, Any]) -> UvmsNTSMC:
