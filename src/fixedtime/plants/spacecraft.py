@@ -590,6 +590,7 @@ class FormationMeasurement(NamedTuple):
 
 _XYZ = ("x", "y", "z")
 _SIX = ("ang_x", "ang_y", "ang_z", "lin_x", "lin_y", "lin_z")
+_F = ("follower",)  # per-follower signals carry a follower axis in the results
 
 
 @pytree_dataclass
@@ -606,15 +607,15 @@ class Formation:
     theta_limit: float = math.pi - 1e-6  # rad, theta < pi: log bijective (Remark 2, 4)
 
     signal_info: ClassVar[dict[str, SignalInfo]] = {
-        "eta": SignalInfo("rad (Phi); m (phi)", _SIX, "[Phi_i; phi_i] per follower, eq. 16"),
-        "V_rel": SignalInfo("rad/s; m/s", _SIX, "V_tilde_i per follower, eq. 21"),
-        "position": SignalInfo("m", _XYZ, "R_i per follower, inertial frame"),
-        "attitude": SignalInfo("1", ("w", "x", "y", "z"), "quaternion body -> inertial"),
-        "omega": SignalInfo("rad/s", _XYZ, "omega_i per follower, body frame"),
-        "v": SignalInfo("m/s", _XYZ, "v_i per follower, body frame"),
-        "relative_position": SignalInfo("m", _XYZ, "R_i/o in the leader body frame"),
-        "theta": SignalInfo("rad", None, "rotation angle |Phi_i| per follower"),
-        "disturbance": SignalInfo("N m; N", _SIX, "Gamma_d,i, eq. 84"),
+        "eta": SignalInfo("rad (Phi); m (phi)", _SIX, "[Phi_i; phi_i] per follower, eq. 16", _F),
+        "V_rel": SignalInfo("rad/s; m/s", _SIX, "V_tilde_i per follower, eq. 21", _F),
+        "position": SignalInfo("m", _XYZ, "R_i per follower, inertial frame", _F),
+        "attitude": SignalInfo("1", ("w", "x", "y", "z"), "quaternion body -> inertial", _F),
+        "omega": SignalInfo("rad/s", _XYZ, "omega_i per follower, body frame", _F),
+        "v": SignalInfo("m/s", _XYZ, "v_i per follower, body frame", _F),
+        "relative_position": SignalInfo("m", _XYZ, "R_i/o in the leader body frame", _F),
+        "theta": SignalInfo("rad", None, "rotation angle |Phi_i| per follower", _F),
+        "disturbance": SignalInfo("N m; N", _SIX, "Gamma_d,i, eq. 84", _F),
         "leader_position": SignalInfo("m", _XYZ, "R_o, inertial frame"),
         "leader_attitude": SignalInfo("1", ("w", "x", "y", "z"), "leader quaternion"),
     }

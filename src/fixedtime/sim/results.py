@@ -1,7 +1,9 @@
 """Simulation results as ``xarray.Dataset``: named signals, units, parameters, status.
 
-Dimensions: ``time`` (s), ``trial`` when batched, and one component dimension per
-vector signal (``<name>_component``, labelled from the blocks' ``signal_info``).
+Dimensions: ``time`` (s), ``trial`` when batched, the axes a block names in its
+``SignalInfo.leading`` (``follower`` for a formation, labelled 1..n), and one component
+dimension per vector signal (``<name>_component``, labelled from the blocks'
+``signal_info``).
 Attributes hold the parameters (JSON), the seeds, the package version and git commit,
 so a saved NetCDF file says how it was made.
 """
@@ -93,12 +95,17 @@ def to_dataset(
         arr = np.asarray(value)
         info = infos.get(name, SignalInfo())
         extra = arr.shape[len(lead) :]
+        named = tuple(info.leading)[: len(extra)]  # e.g. ("follower",): labelled 1..n
         dims = list(lead)
         coords = {}
-        for i, n in enumerate(extra):
-            dim = f"{name}_component" if len(extra) == 1 else f"{name}_dim{i}"
+        for dim, n in zip(named, extra, strict=False):
             dims.append(dim)
-            labels = info.components if (len(extra) == 1 and info.components) else None
+            coords[dim] = list(range(1, n + 1))
+        rest = extra[len(named) :]
+        for i, n in enumerate(rest):
+            dim = f"{name}_component" if len(rest) == 1 else f"{name}_dim{i}"
+            dims.append(dim)
+            labels = info.components if (len(rest) == 1 and info.components) else None
             if labels is not None and len(labels) == n:
                 coords[dim] = list(labels)
             else:
