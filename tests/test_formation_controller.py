@@ -233,7 +233,7 @@ def test_consensus_term_by_hand():
                 want = want + np.asarray(g.k_j1) * S[j]
                 want = want - np.asarray(g.k_j2) * np.linalg.norm(S[j]) ** 0.5 * np.sign(S[i])
         np.testing.assert_allclose(np.asarray(s["gamma_rc"])[i], want, rtol=1e-12, atol=1e-12)
-    no = FormationNFTSM(consensus=False)
+    no = FormationNFTSM(consensus=0.0)
     assert np.all(np.asarray(_law(no, no.init(0.0, y, None), y)[1]["gamma_rc"]) == 0)
 
 
@@ -275,7 +275,7 @@ def test_lambda_switching_rule_and_adaptive_step():
 
 def test_no_fuzzy_variant_has_no_fls_output():
     plant = Formation()
-    ctrl = FormationNFTSM(fuzzy=False)
+    ctrl = FormationNFTSM(fuzzy=0.0)
     y = _measure(plant, _random_x0(plant, 0.3))
     z = ctrl.init(0.0, y, None)
     _, s, z1 = _law(ctrl, z, y)
@@ -351,6 +351,7 @@ def test_residual_sets_shrink_with_velocity_error_and_are_vacuous_at_zero():
         (lambda: WrenchSaturation(mode="box"), "saturation"),
         (lambda: FuzzySystem(input_mode="x"), "notes G11"),
         (lambda: FuzzySets(width=0.0), "zeta > 0"),
+        (lambda: FormationNFTSM(fuzzy=0.5), "be 1 (on) or 0 (off)"),
     ],
 )
 def test_bad_input_is_refused_naming_the_rule(make, words):

@@ -447,10 +447,10 @@ _FN = ("follower", "neighbour")
 class FormationNFTSM:
     """Eq. 51-55 for n followers, sampled at ``sample_time`` (see the module docstring).
 
-    ``fuzzy=False`` drops the FLS (W xi = 0, no adaptation; the ablation's "no fuzzy"),
-    ``consensus=False`` drops Gamma_rc entirely ("no consensus"). No delays, fixed
-    topology and scaled delays are data: :class:`SinusoidalDelays` (scale) and
-    :func:`fixed_topology`.
+    ``fuzzy=0`` drops the FLS (W xi = 0, no adaptation; the ablation's "no fuzzy"),
+    ``consensus=0`` drops Gamma_rc entirely ("no consensus"). Both are data (0 or 1), as
+    are no delays, fixed topology and scaled delays (:class:`SinusoidalDelays` scale,
+    :func:`fixed_topology`), so every ablation variant is one trial of one batch.
     """
 
     gains: NftsmGains = NftsmGains()
@@ -463,8 +463,8 @@ class FormationNFTSM:
     n: int = static_field(default=4)
     sample_time: float = static_field(default=0.01)  # s, the control step (issue 11)
     history_length: int = static_field(default=601)  # samples in the ring buffer
-    fuzzy: bool = static_field(default=True)
-    consensus: bool = static_field(default=True)
+    fuzzy: float = 1.0  # 1: FLS on (eq. 51, 54); 0: the ablation's "no fuzzy"
+    consensus: float = 1.0  # 1: Gamma_rc on (eq. 52); 0: "no consensus"
 
     signal_info: ClassVar[dict[str, SignalInfo]] = {
         "S": SignalInfo("SI (rad, m)", _SIX, "NFTSM sliding variable S_i, eq. 36", _F),
@@ -499,6 +499,10 @@ class FormationNFTSM:
         )
         object.__setattr__(self, "J", tuple(tuple(float(v) for v in r) for r in J))
         positive("sample_time", self.sample_time, "the control step")
+        for name in ("fuzzy", "consensus"):
+            v = getattr(self, name)
+            require(v in (0, 1), name, f"be 1 (on) or 0 (off) (got {v!r})")
+            object.__setattr__(self, name, float(v))
         require(
             int(self.history_length) >= 2,
             "history_length",
@@ -587,10 +591,7 @@ class FormationNFTSM:
         )
         gamma_eq = eq + ff
         xi = jax.vmap(self.fls.basis)(S)  # (n, M)
-        if self.fuzzy:
-            fls = jnp.einsum("iam,im->ia", z.W, xi)
-        else:
-            fls = jnp.zeros_like(S)
+        fls = self.fuzzy * jnp.einsum("iam,im->ia", z.W, xi)
         lam = (jnp.linalg.norm(fls, axis=-1) <= gn.F_M).astype(S.dtype)[:, None]
         gamma_sc = (
             -jnp.asarray(gn.K1) * S
@@ -600,20 +601,16 @@ class FormationNFTSM:
         )
         T = self.delays(t)  # (n, n)
         o = self.topology(t)  # (n, n), zero diagonal
-        if self.consensus:
-            Sd = history_read(z.history, S, T, float(self.sample_time))  # (n, n, 6)
-            nd = jnp.sqrt(jnp.sqrt(jnp.sum(Sd * Sd, axis=-1)))  # ||S_j(t - T_ij)||^{1/2}
-            gamma_rc = (
-                -(n - 1) * jnp.asarray(gn.k_ij) * S
-                + jnp.asarray(gn.k_j1) * jnp.einsum("ij,ija->ia", o, Sd)
-                - jnp.asarray(gn.k_j2) * jnp.sign(S) * jnp.sum(o * nd, axis=-1)[:, None]
-            )
-        else:
-            gamma_rc = jnp.zeros_like(S)
+        Sd = history_read(z.history, S, T, float(self.sample_time))  # (n, n, 6)
+        nd = jnp.sqrt(jnp.sqrt(jnp.sum(Sd * Sd, axis=-1)))  # ||S_j(t - T_ij)||^{1/2}
+        gamma_rc = self.consensus * (
+            -(n - 1) * jnp.asarray(gn.k_ij) * S
+            + jnp.asarray(gn.k_j1) * jnp.einsum("ij,ija->ia", o, Sd)
+            - jnp.asarray(gn.k_j2) * jnp.sign(S) * jnp.sum(o * nd, axis=-1)[:, None]
+        )
         u = gamma_eq + gamma_sc + gamma_rc
         signals = {
             "S": S,
-            "e": eta,
             "lambda": lam[:, 0],
             "W_norm": jnp.sqrt(jnp.sum(z.W * z.W, axis=(-2, -1))),
             "fls_output": fls,
@@ -628,11 +625,10 @@ class FormationNFTSM:
 
         def next_state(u_applied: Array) -> FormationState:
             hist = history_push(z.history, S)
-            if not self.fuzzy:
-                return FormationState(z.W, hist)
             K3 = (gn.p / gn.q) * jnp.asarray(gn.beta) * abs_pow(V_rel, gn.p / gn.q - 1.0)
             W_dot = (
-                lam[:, :, None]
+                self.fuzzy
+                * lam[:, :, None]
                 * gn.sigma1
                 * ((K3 * S)[:, :, None] * xi[:, None, :] - gn.sigma2 * z.W)
             )

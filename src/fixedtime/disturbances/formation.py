@@ -32,6 +32,8 @@ class FormationDisturbance:
     force_amplitude: float = 0.05  # N, eq. 84
     # rad/s, eq. 84, components tau_x, tau_y, tau_z, u_x, u_y, u_z
     frequencies: tuple[float, ...] = (0.2, 0.25, 0.15, 0.1, 0.15, 0.2)
+    # rad, ours (Monte Carlo): added to eq. 84's phase i, one 6-vector per follower; () = none
+    phase_shift: tuple[tuple[float, ...], ...] = ()
 
     def __post_init__(self) -> None:
         require(
@@ -44,11 +46,21 @@ class FormationDisturbance:
         nonnegative("FormationDisturbance.force_amplitude", self.force_amplitude, _SRC)
         length("FormationDisturbance.frequencies", self.frequencies, 6, _SRC)
         positive("FormationDisturbance.frequencies", self.frequencies, _SRC)
+        if len(self.phase_shift):
+            require(
+                len(self.phase_shift) == self.n_followers
+                and all(len(r) == 6 for r in self.phase_shift),
+                "FormationDisturbance.phase_shift",
+                f"hold one 6-vector per follower ({self.n_followers})",
+                "Monte Carlo phases",
+            )
 
     def __call__(self, t: ArrayLike) -> Array:
         t = jnp.asarray(t, dtype=jnp.float64)
         i = jnp.arange(1, self.n_followers + 1, dtype=jnp.float64)[:, None]
         arg = jnp.asarray(self.frequencies, dtype=jnp.float64)[None, :] * t + i
+        if len(self.phase_shift):
+            arg = arg + jnp.asarray(self.phase_shift, dtype=jnp.float64)
         shape = jnp.stack(
             [
                 jnp.sin(arg[:, 0]),

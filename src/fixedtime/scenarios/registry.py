@@ -115,6 +115,7 @@ def register_controller(spec: ControllerSpec) -> ControllerSpec:
 
 _BUILTIN = (
     "fixedtime.scenarios.arm_admittance",
+    "fixedtime.scenarios.formation",
     "fixedtime.scenarios.quadrotor",
     "fixedtime.scenarios.space_manipulator",
     "fixedtime.scenarios.uvms",

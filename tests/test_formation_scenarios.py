@@ -1,0 +1,117 @@
+"""The formation paper's scenarios: initial states of eq. 82 under both readings, the
+ablation batch, the Monte Carlo sampler, refusals, and the follower axis of the results.
+(Full runs are in tests/test_reproduce_formation.py, marked slow.)"""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import fixedtime  # noqa: F401  (float64)
+from fixedtime.core.validate import ParameterError
+from fixedtime.scenarios import formation as fm
+from fixedtime.scenarios.registry import get_scenario, prepare
+from fixedtime.settings import SettingError
+from fixedtime.sim.loop import SimOutput
+from fixedtime.sim.results import to_dataset
+
+pytestmark = pytest.mark.filterwarnings("ignore:VirtualLeader.chi0")
+
+THETA0_DEG = (42.18, 66.45, 98.42, 33.46)  # notes Sec. 4.3, independent of the convention
+
+
+@jax.jit
+def _measure(plant, x):
+    return plant.measure(0.0, x, None)
+
+
+@pytest.mark.parametrize("reading", fm.READINGS)
+def test_initial_states_of_eq82(reading):
+    _, _, _, exp = prepare("formation/figs3-6", None, {"initial_reading": reading})
+    y = _measure(exp.loop.plant, jnp.asarray(exp.x0))
+    theta = np.degrees(np.linalg.norm(np.asarray(y.eta)[:, :3], axis=-1))
+    np.testing.assert_allclose(theta, THETA0_DEG, atol=0.01)
+    rel = np.asarray(y.chi_rel)[:, :3, 3]
+    np.testing.assert_allclose(rel, fm.R0_PRINTED, atol=1e-6)
+    V = np.asarray(y.V_rel)
+    if reading == "text-attitudes":
+        np.testing.assert_allclose(V, 0.0, atol=1e-6)
+    else:  # the printed velocities fit these attitudes to their 4-5 printed digits
+        assert np.abs(V[:, 3:]).max() < 0.3 and np.abs(V[:, :3]).max() < 1e-5
+        # and S1's omega_x = 9e-6 rad/s exactly as printed
+        assert float(np.asarray(y.V)[0, 0]) == pytest.approx(9e-6, abs=1e-12)
+
+
+def test_ablation_is_one_batch_of_data_variants():
+    _, _, values, exp = prepare("formation/ablation")
+    assert exp.batched and exp.trial_labels == fm.VARIANTS
+    c = exp.loop.controller
+    lab = {k: i for i, k in enumerate(fm.VARIANTS)}
+    np.testing.assert_array_equal(np.asarray(c.fuzzy), [k != "no-fuzzy" for k in fm.VARIANTS])
+    np.testing.assert_array_equal(
+        np.asarray(c.consensus), [k != "no-consensus" for k in fm.VARIANTS]
+    )
+    scale = np.asarray(c.delays.scale)
+    assert scale[lab["no-delays"]] == 0 and scale[lab["delay-x4"]] == 4
+    # stacked leaves: the trial axis is the last of the nested tuples' array
+    A = np.moveaxis(np.asarray(c.topology.adjacency), -1, 0)  # (variants, breakpoints, n, n)
+    assert A[lab["no-links"]].max() == 0
+    assert A[lab["fixed-topology"]].min(axis=0).sum() == 12
+    assert 0 < A[lab["paper"]].mean() < 1
+
+
+def test_monte_carlo_sampler_keeps_the_grid_and_builds():
+    sc = get_scenario("formation/montecarlo")
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        over = sc.sample({k: p.value for k, p in sc.params.items()}, rng)
+        assert not {"t_final", "dt", "output_dt", "control_dt"} & set(over)
+        _, _, _, exp = prepare("formation/montecarlo", None, over)
+        d = exp.loop.controller.delays
+        assert 0.1 - 1e-9 <= d.min_delay() and d.max_delay() <= 1.55 + 1e-9
+    sp = sc.spread({k: p.value for k, p in sc.params.items()}, rng)
+    prepare("formation/figs3-6", None, sp)
+
+
+@pytest.mark.parametrize(
+    ("over", "exc", "words"),
+    [
+        ({"relative_positions0": [[2, 2, 2]] * 3}, SettingError, "one entry per follower"),
+        ({"history_length": 100}, ParameterError, "history buffer"),
+        ({"delay_mean": 0.1}, ParameterError, "be >= 0 at all times"),
+        ({"inertia_uncertainty": [0.3, 0.4, -0.99, 0.4]}, None, None),
+        ({"nftsm.p": 11}, ParameterError, "1 < p/q < g/h < 2"),
+        ({"euler_angles": [[math.pi, 3.2, 0]] * 4}, SettingError, "euler_angles"),
+    ],
+)
+def test_bad_input_is_refused_before_any_run(over, exc, words):
+    if exc is None:
+        prepare("formation/figs3-6", None, over)  # a light but valid follower
+        return
+    with pytest.raises(exc, match=words):
+        prepare("formation/figs3-6", None, over)
+
+
+def test_results_carry_a_follower_dimension():
+    _, _, _, exp = prepare("formation/figs3-6", None, {"t_final": 0.2})
+    T = 3
+    sig = {
+        "eta": jnp.zeros((T, 4, 6)),
+        "theta": jnp.zeros((T, 4)),
+        "delays": jnp.zeros((T, 4, 4)),
+        "u": jnp.zeros((T, 24)),
+        "u_applied": jnp.zeros((T, 24)),
+    }
+    out = SimOutput(jnp.arange(T) * 0.1, sig, jnp.asarray(0), jnp.asarray(0.2), ())
+    ds = to_dataset(out, exp.loop, exp.config)
+    assert ds["eta"].dims == ("time", "follower", "eta_component")
+    assert list(ds["follower"].values) == [1, 2, 3, 4]
+    assert ds["theta"].dims == ("time", "follower")
+    assert ds["delays"].dims == ("time", "follower", "neighbour")
+    ds = fm.with_wrenches(ds, {})
+    assert ds["torque"].dims == ("time", "follower", "torque_component")
+    assert ds["force_cmd"].dims == ("time", "follower", "force_cmd_component")
