@@ -121,14 +121,26 @@ def _f(x: object) -> Array:
 
 # Small products written element-wise: inside a scan XLA fuses them into a few loop
 # kernels, where a dot_general is one library call each (they dominated the step time).
+# The sums over the short axes are unrolled into adds of slices: a reduce is a fusion
+# root on XLA CPU, and under vmap (trial axis leading) it reduces a non-minor axis in a
+# scalar loop; unrolled, the whole product is one vectorised element-wise kernel.
+def small_sum(x: Array, axis: int) -> Array:
+    """jnp.sum(x, axis) over a short axis as a chain of adds (same value, fusible)."""
+    parts = jnp.moveaxis(x, axis, 0)
+    out = parts[0]
+    for k in range(1, parts.shape[0]):
+        out = out + parts[k]
+    return out
+
+
 def mv(A: Array, x: Array) -> Array:
     """A @ x for a small matrix, element-wise."""
-    return jnp.sum(A * x[None, :], -1)
+    return small_sum(A * x[None, :], -1)
 
 
 def mm(A: Array, B: Array) -> Array:
     """A @ B for small matrices, element-wise."""
-    return jnp.sum(A[:, :, None] * B[None, :, :], 1)
+    return small_sum(A[:, :, None] * B[None, :, :], 1)
 
 
 def rotation(psi: Array) -> Array:
@@ -285,7 +297,7 @@ def mass_matrix(p: UvmsParams, theta: Array) -> Array:
     vehicle = jnp.concatenate(
         [jnp.full(3, _f(p.m_vehicle)) + A[:3], (_f(p.I_vehicle) + A[3])[None], joint_added]
     )
-    gram = lambda L: jnp.sum(L[:, :, None] * L[:, None, :], 0)  # noqa: E731  L^T L
+    gram = lambda L: small_sum(L[:, :, None] * L[:, None, :], 0)  # noqa: E731  L^T L
     rot = I1 * w1[:, None] * w1[None, :] + I2 * w2[:, None] * w2[None, :]
     return jnp.diag(vehicle) + m1 * gram(L1) + m2 * gram(L2) + rot
 
@@ -317,7 +329,7 @@ def mass_matrix_and_derivative(p: UvmsParams, theta: Array) -> tuple[Array, Arra
         L = jnp.concatenate([jnp.eye(3), _ez_cross(rc)[:, None], Jc], 1)  # (3, 6)
         ezJ = jnp.stack([-Jc[1], Jc[0], jnp.zeros_like(Jc[0])])  # (3, 2): e_z x J[:, k]
         dL = jnp.concatenate([jnp.zeros((3, 3, 2)), ezJ[:, None, :], Hc], 1)  # (3, 6, 2)
-        half = jnp.sum(dL[:, :, None, :] * L[:, None, :, None], 0)  # dL^T L
+        half = small_sum(dL[:, :, None, :] * L[:, None, :, None], 0)  # dL^T L
         return half + jnp.swapaxes(half, 0, 1)
 
     dM = m1 * d_gram(rc1, J1, H1) + m2 * d_gram(rc2, J2, H2)
@@ -350,8 +362,8 @@ def inertial_bias(p: UvmsParams, theta: Array, nu: Array) -> tuple[Array, Array]
     M, dM_dth = mass_matrix_and_derivative(p, theta)  # dM_dth: (6, 6, 2)
     pm = mv(M, nu)
     u, v, r = nu[0], nu[1], nu[3]
-    dMnu = jnp.sum(jnp.sum(dM_dth * nu[4:6], -1) * nu, -1)  # M'(theta, theta') nu
-    dT = 0.5 * jnp.sum(dM_dth * (nu[:, None, None] * nu[None, :, None]), (0, 1))  # dT/dtheta
+    dMnu = small_sum(small_sum(dM_dth * nu[4:6], -1) * nu, -1)  # M'(theta, theta') nu
+    dT = 0.5 * small_sum(small_sum(dM_dth * (nu[:, None, None] * nu[None, :, None]), 0), 0)  # dT/dtheta
     c = jnp.stack([-r * pm[1], r * pm[0], jnp.zeros_like(r), u * pm[1] - v * pm[0], -dT[0], -dT[1]])
     return M, dMnu + c
 
