@@ -363,7 +363,7 @@ def inertial_bias(p: UvmsParams, theta: Array, nu: Array) -> tuple[Array, Array]
     pm = mv(M, nu)
     u, v, r = nu[0], nu[1], nu[3]
     dMnu = small_sum(small_sum(dM_dth * nu[4:6], -1) * nu, -1)  # M'(theta, theta') nu
-    dT = 0.5 * small_sum(small_sum(dM_dth * (nu[:, None, None] * nu[None, :, None]), 0), 0)  # dT/dtheta
+    dT = 0.5 * small_sum(small_sum(dM_dth * (nu[:, None, None] * nu[None, :, None]), 0), 0)
     c = jnp.stack([-r * pm[1], r * pm[0], jnp.zeros_like(r), u * pm[1] - v * pm[0], -dT[0], -dT[1]])
     return M, dMnu + c
 
