@@ -167,6 +167,7 @@ def _resume_matches_fresh(plugin: Path, out: Path, tmp_path: Path) -> None:
     )
 
 
+@pytest.mark.slow  # moved from the default run: it kept that run near 15 min
 def test_montecarlo_ctrl_c_synchronous_then_resume(plugin, tmp_path):
     out = tmp_path / "sync"
     _interrupt_montecarlo(plugin, out, ["--scheduler", "synchronous"])

@@ -324,6 +324,7 @@ def test_a_set_key_is_not_drawn_by_the_sampler():
     assert [h[1]["inertia_scale"] for h in held] == [d[1]["inertia_scale"] for d in draws]
 
 
+@pytest.mark.slow  # moved from the default run: it kept that run near 15 min
 def test_store_holds_each_trials_derived_signals(tmp_path):
     """The scenario's derive hook runs per trial with that trial's sampled values: the
     quadrotor store has thrust/torque and d_true, and replay equals the store."""

@@ -229,6 +229,7 @@ def test_vector_simulation_matches_ray_quadrature(system, k):
     np.testing.assert_allclose(sim, quad, rtol=1e-8)
 
 
+@pytest.mark.slow  # moved from the default run: it kept that run near 15 min
 @pytest.mark.parametrize(
     "system", [ft.SmSliding(n=7), ft.SmReaching(n=7, **SLOW_N)], ids=["sliding", "reaching"]
 )

@@ -202,6 +202,7 @@ def _both_paths(q, qd):
     return H, b, H_ref, b_ref, sm.base_twist(P, q, qd), -sm._schur(P, q)[1] @ qd
 
 
+@pytest.mark.slow  # moved from the default run: it kept that run near 15 min
 def test_fast_path_equals_autodiff_reference():
     """dynamics_terms (CRBA + Newton-Euler) against reference_dynamics_terms (Jacobian
     Schur complement + AD of the kinetic energy), 64 random states, rates up to ~3 rad/s."""

@@ -75,6 +75,7 @@ def test_short_tables_run_ftsmc():
     assert f.shape == (1, 3, 7) and np.isfinite(f).all()
 
 
+@pytest.mark.slow  # moved from the default run: it kept that run near 15 min
 def test_run_logs_f_true_beside_f_hat(tmp_path):
     """`fixedtime run` of tables4-6 writes f_true (eq. 10, from the true plant) next to the
     observer's f_hat; after T_d = 0.5 s the estimate has converged onto it (Theorem 2)."""
