@@ -45,6 +45,7 @@ def _fmt(v: float | str) -> str:
 # `N_RUNS` (runs per reproduction)
 _MODULES = {
     "arm-admittance": "fixedtime.report.arm_admittance",
+    "formation": "fixedtime.report.formation",
     "quadrotor": "fixedtime.report.quadrotor",
     "space-manipulator": "fixedtime.report.space_manipulator",
     "uvms": "fixedtime.report.uvms",

@@ -85,7 +85,7 @@ from fixedtime.scenarios.schema import (
 from fixedtime.settings import SettingError
 from fixedtime.sim.loop import ClosedLoop
 
-PAPER = "formation"
+PAPER = "spacecraft-formation-se3-fuzzy"
 FAMILY = "formation"
 OURS = "our choice (docs/assumptions.md, Formation)"
 T1 = "Table 1"
@@ -541,9 +541,10 @@ def with_wrenches(ds: xr.Dataset, v: Mapping[str, Any]) -> xr.Dataset:
 
 
 def _metrics(ds: Any, v: Mapping[str, Any]) -> Any:
-    """Per follower (and trial): max_k |Phi^k| (deg), max_k |omega_tilde^k| (deg/s) and
-    max_k |phi^k| (m) at the end, and the last time the attitude (2e-3 deg) and rate
-    (4e-4 deg/s) tolerances of Sec. 4 are exceeded."""
+    """Tidy metrics (metric, signal, component = follower S1..Sn, [trial], window, value,
+    unit): the final max_k |Phi^k| (deg), max_k |omega_tilde^k| (deg/s), max_k |phi^k| (m),
+    and the last time the attitude (2e-3 deg) and rate (4e-4 deg/s) tolerances of Sec. 4
+    are exceeded."""
     import pandas as pd
 
     from fixedtime.analysis.formation import last_exceedance
@@ -563,11 +564,11 @@ def _metrics(ds: Any, v: Mapping[str, Any]) -> Any:
         for idx in np.ndindex(*arr.shape[:-1]):
             x = arr[idx]
             key = {d: int(i) for d, i in zip(lead, idx[:-1], strict=True)}
-            key["follower"] = int(idx[-1]) + 1
-            rows.append({"metric": f"{name}_final", **key, "value": float(x[-1]), "unit": unit})
+            base = {"signal": name, "component": f"S{idx[-1] + 1}", **key, "window": "all"}
+            rows.append({"metric": "final", **base, "value": float(x[-1]), "unit": unit})
             if tol is not None:
                 last = last_exceedance(t, x, tol)
-                rows.append({"metric": f"{name}_last_above_tol", **key, "value": last, "unit": "s"})
+                rows.append({"metric": f"last_above_{tol:g}", **base, "value": last, "unit": "s"})
     return pd.DataFrame(rows)
 
 
