@@ -335,12 +335,13 @@ def _common(variant: str, output_dt: float = 0.1) -> dict[str, Param]:
             6.0, "s", "eq. 86", "up while mod(t + s, period) <= on", nonnegative()
         ),
         "history_length": Param(
-            601,
+            "auto",
             "samples",
             OURS,
-            "ring buffer of S (covers (L - 1) control_dt s)",
-            integer(ge=2, le=100000),
-        ),  # fmt: skip
+            "ring buffer of S, covering (L - 1) control_dt s; 'auto': the longest delay of "
+            "the scenario's variants + 0.1 s, rounded up to whole seconds",
+            any_of(integer(ge=2, le=100000), choice("auto")),
+        ),
         "saturation": Param(
             "norm",
             "",
@@ -468,6 +469,22 @@ def _disturbance(v: Mapping[str, Any], n: int) -> FormationDisturbance:
     )
 
 
+VARIANT_DELAY_SCALE = {"no-delays": 0.0, "delay-x0.5": 0.5, "delay-x2": 2.0, "delay-x4": 4.0}
+
+
+def history_length(v: Mapping[str, Any]) -> int:
+    """The ``history_length`` key, or for ``"auto"``: the longest delay of every variant the
+    scenario runs, plus 0.1 s, rounded up to whole seconds (so Monte Carlo trials whose
+    delay offsets move by +-0.1 s share one buffer size and batch together), in samples
+    plus the buffer's current slot."""
+    if v["history_length"] != "auto":
+        return int(v["history_length"])
+    names = VARIANTS if v["variant"] == "all" else (v["variant"],)
+    scale = max(VARIANT_DELAY_SCALE.get(k, 1.0) for k in names)
+    seconds = max(1, math.ceil(delays(v, scale).max_delay() + MC_DELAY - 1e-9))
+    return round(seconds / float(v["control_dt"])) + 1
+
+
 def _context(v: Mapping[str, Any]) -> dict[str, Any]:
     n = _n(v)
     p = FormationParams()
@@ -479,7 +496,7 @@ def _context(v: Mapping[str, Any]) -> dict[str, Any]:
         "delays": delays(v),
         "topology": topology(v),
         "control_dt": float(v["control_dt"]),
-        "history_length": int(v["history_length"]),
+        "history_length": history_length(v),
     }
 
 
@@ -495,8 +512,7 @@ def variant_controller(ctrl: Any, v: Mapping[str, Any], name: str) -> Any:
         return replace(ctrl, topology=topology(v, "none"))
     if name == "fixed-topology":
         return replace(ctrl, topology=topology(v, "fixed"))
-    scale = {"no-delays": 0.0, "delay-x0.5": 0.5, "delay-x2": 2.0, "delay-x4": 4.0}[name]
-    return replace(ctrl, delays=delays(v, scale))
+    return replace(ctrl, delays=delays(v, VARIANT_DELAY_SCALE[name]))
 
 
 def _build(v: Mapping[str, Any], controller: Any, name: str) -> Experiment:
