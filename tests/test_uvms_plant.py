@@ -144,17 +144,19 @@ def test_free_system_conserves_energy_and_inertial_impulse():
 
 def test_flipping_the_kirchhoff_terms_breaks_impulse_conservation(monkeypatch):
     """The impulse test is sensitive to the gyroscopic/Munk terms (energy is not)."""
+    from fixedtime.plants import uvms_planar as pl
+
     p = _free(P)
-    real = uvms.inertial_bias
+    real = pl.coriolis  # the loop's C(nu) nu (scalar hot path)
 
-    def flipped(pp, th, nu):
-        M, cnu = real(pp, th, nu)
-        pm = M @ nu
+    def flipped(pp, kin, nu):
+        cnu = real(pp, kin, nu)
+        pm = pl.momentum(pp, kin, nu)
         u, v, r = nu[0], nu[1], nu[3]
-        kirchhoff = jnp.array([-r * pm[1], r * pm[0], 0.0, u * pm[1] - v * pm[0], 0, 0])
-        return M, cnu - 2 * kirchhoff
+        kirchhoff = [-r * pm[1], r * pm[0], 0.0, u * pm[1] - v * pm[0], 0.0, 0.0]
+        return [c - 2 * k for c, k in zip(cnu, kirchhoff, strict=True)]
 
-    monkeypatch.setattr(uvms, "inertial_bias", flipped)
+    monkeypatch.setattr(pl, "coriolis", flipped)
     xs = _simulate(uvms.Uvms(p), X0, 2.0)
     Pl, _ = jax.vmap(lambda x: uvms.inertial_impulse(p, x))(xs)
     assert np.max(np.abs(np.asarray(Pl) - np.asarray(Pl[0]))) > 1e-2
@@ -417,3 +419,46 @@ def test_closed_form_derivatives_equal_autodiff(x, mode):
     np.testing.assert_allclose(
         uvms.jacobian_dot_nu(p, q, nu), uvms.jacobian_dot_nu_autodiff(p, q, nu), atol=1e-13
     )
+
+
+@pytest.mark.parametrize("added", ["link", "joint"])
+def test_scalar_hot_path_equals_the_array_reference(added):
+    """plants/uvms_planar.py (the loop's dynamics, measurement and task terms) against the
+    6 x 6 array forms here (themselves held to Pinocchio and autodiff): M, b, M^-1 f, J x,
+    J^-1 x, J' nu, h(q) and M x to rounding, at random states and a non-default geometry."""
+    from fixedtime.plants import uvms_planar as pl
+
+    p = replace(
+        uvms.UvmsParams(link_added_inertia=added),
+        joint_damping=(0.3, 0.2),
+        net_weight=5.0,
+        mount=(0.4, 0.1, -0.3),
+    )
+    rng = np.random.default_rng(7)
+    for _ in range(10):
+        q, nu, f = (jnp.asarray(rng.normal(size=6) * 2) for _ in range(3))
+        M, b = uvms.dynamics_terms(p, q, nu)
+        kin = pl.kinematics(p, q, nu)
+        Mp, heave = pl.mass_matrix(p, kin)
+        full = np.zeros((6, 6))
+        for a, i in enumerate(pl.PLANAR):
+            for c, j in enumerate(pl.PLANAR):
+                full[i, j] = Mp[a][c]
+        full[2, 2] = heave
+        np.testing.assert_allclose(full, M, atol=1e-12)
+        np.testing.assert_allclose(pl.stack(pl.bias(p, kin, q, nu)), b, atol=1e-12)
+        np.testing.assert_allclose(
+            pl.stack(pl.solve(Mp, heave, f)), jnp.linalg.solve(M, f), atol=1e-12
+        )
+        np.testing.assert_allclose(pl.stack(pl.momentum(p, kin, f)), M @ f, atol=1e-12)
+        J, Jinv = uvms.jacobian(p, q), uvms.jacobian_inverse(p, q)
+        np.testing.assert_allclose(pl.stack(pl.jacobian_apply(kin, f)), J @ f, atol=1e-13)
+        np.testing.assert_allclose(
+            pl.stack(pl.jacobian_inverse_apply(kin, f)), Jinv @ f, atol=1e-13
+        )
+        np.testing.assert_allclose(
+            pl.stack(pl.jacobian_dot_nu(kin, nu)), uvms.jacobian_dot_nu(p, q, nu), atol=1e-12
+        )
+        np.testing.assert_allclose(
+            pl.stack(pl.end_effector(kin, q)), uvms.forward_kinematics(p, q), atol=1e-14
+        )

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 from typing import ClassVar, NamedTuple
 
-import jax
 import jax.numpy as jnp
 from jax import Array
 
@@ -122,12 +121,9 @@ class UvmsFtdoIsmc:
         signals = {"s": s, "z1": z.observer.z1, "z2": z2, "e_dot": e2, "integral": z.integral}
 
         def rate(u_applied: Array) -> IsmcState:
-            # phi = F + G u_applied - eta_d'' = (a - eta_d'') + G (u_applied - tau); the
-            # solve in G is skipped when the actuator applied tau exactly (a lax.cond: one
-            # trial skips it, a vmapped batch evaluates both branches)
-            du = u_applied - tau
-            corr = jax.lax.cond(jnp.any(du != 0), lambda v: apply_G(terms, v), jnp.zeros_like, du)
-            phi = a - jnp.asarray(ref.eta_ddot) + corr
+            # phi = F + G u_applied - eta_d'' = (a - eta_d'') + G (u_applied - tau) (the
+            # scalar solve in G costs less than a lax.cond around it)
+            phi = a - jnp.asarray(ref.eta_ddot) + apply_G(terms, u_applied - tau)
             return IsmcState(rate_I, self.observer.derivative(z.observer, e2, phi))
 
         return tau, signals, rate

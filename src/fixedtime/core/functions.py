@@ -15,17 +15,24 @@ from jax.typing import ArrayLike
 
 
 def _static_pow(base: Array, a: float) -> Array | None:
-    """base**a by multiplications and one sqrt when a is a Python multiple of 1/2 in
-    (0, 8] (exp/log-free: the common exponents 1/2, 3/2, 2 of the papers); else None."""
-    twice = 2.0 * a
-    if not (0.0 < a <= 8.0 and twice == int(twice)):
+    """base**a without exp/log when a is a Python multiple of 1/2 or of 1/3 in (0, 8]:
+    multiplications and one sqrt (1/2, 3/2, 2) or one cbrt (2/3, Lemma 2's alpha2 for
+    alpha1 = 1/2; 4/3); else None. A generic pow costs ~16 ns an element on our CPU, a
+    sqrt or cbrt a few."""
+    if not 0.0 < a <= 8.0:
         return None
-    whole, half = divmod(int(twice), 2)
-    out = base**whole if whole else None  # integer powers lower to multiplications
-    if half:
-        root = jnp.sqrt(base)
-        out = root if out is None else out * root
-    return out
+    for k, root_fn in ((2, jnp.sqrt), (3, jnp.cbrt)):
+        n = round(k * a)
+        if abs(k * a - n) > 1e-12:
+            continue
+        whole, frac = divmod(n, k)
+        out = base**whole if whole else None  # integer powers lower to multiplications
+        if frac:
+            root = root_fn(base)
+            part = root if frac == 1 else root * root
+            out = part if out is None else out * part
+        return out
+    return None
 
 
 def _safe_pow_abs(x: Array, a: ArrayLike) -> Array:

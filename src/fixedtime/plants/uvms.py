@@ -49,6 +49,7 @@ from fixedtime.core.blocks import SignalInfo
 from fixedtime.core.linalg import solve_spd
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import length, nonnegative, positive, require
+from fixedtime.plants import uvms_planar as planar
 
 _SRC = "uvms-ftdo-ismc Table 1"
 LINK_ADDED_INERTIA = ("link", "joint")
@@ -391,30 +392,58 @@ def dynamics_terms(p: UvmsParams, q: Array, nu: Array) -> tuple[Array, Array]:
     return M, cnu + damping_force(p, nu) + restoring_force(p, q)
 
 
-class TaskTerms(NamedTuple):
-    """Everything a task-space law needs at one state (nominal or true parameters)."""
+class TaskTerms:
+    """Everything a task-space law needs at one state (nominal or true parameters), in the
+    scalar form of :mod:`fixedtime.plants.uvms_planar` (the hot path); ``J``, ``Jinv``,
+    ``Jdot_nu``, ``M`` and ``b`` give the arrays (the reference forms above)."""
 
-    J: Array  # (6, 6) eta' = J nu
-    Jinv: Array  # (6, 6) closed-form inverse
-    Jdot_nu: Array  # (6,) J' nu
-    M: Array  # (6, 6) M(theta)
-    b: Array  # (6,) C nu + D nu + g
+    def __init__(self, p: UvmsParams, q: Array, nu: Array) -> None:
+        self.p, self.q, self.nu = p, q, nu
+        self.kin = planar.kinematics(p, q, nu)
+        self.b_list = planar.bias(p, self.kin, q, nu)
+        self.jdn = planar.jacobian_dot_nu(self.kin, nu)
+
+    @property
+    def J(self) -> Array:
+        return jacobian(self.p, self.q)
+
+    @property
+    def Jinv(self) -> Array:
+        return jacobian_inverse(self.p, self.q)
+
+    @property
+    def Jdot_nu(self) -> Array:
+        return planar.stack(self.jdn)
+
+    @property
+    def M(self) -> Array:
+        return mass_matrix(self.p, self.q[4:6])
+
+    @property
+    def b(self) -> Array:
+        return planar.stack(self.b_list)
+
+    def solve(self, f: Array) -> list:
+        """M^-1 f (scalars)."""
+        M, heave = planar.mass_matrix(self.p, self.kin)
+        return planar.solve(M, heave, f)
 
 
 def task_terms(p: UvmsParams, q: Array, nu: Array) -> TaskTerms:
-    M, b = dynamics_terms(p, q, nu)
-    return TaskTerms(jacobian(p, q), jacobian_inverse(p, q), jacobian_dot_nu(p, q, nu), M, b)
+    return TaskTerms(p, _f(q), _f(nu))
 
 
 def task_torque(terms: TaskTerms, a: Array) -> Array:
     """tau = G^-1 (a - F) = M J^-1 (a - J' nu) + b: the body-frame tau giving eta'' = a
     (= J^T (M_eta a + h_eta))."""
-    return mv(terms.M, mv(terms.Jinv, a - terms.Jdot_nu)) + terms.b
+    x = planar.jacobian_inverse_apply(terms.kin, [a[i] - terms.jdn[i] for i in range(6)])
+    pm = planar.momentum(terms.p, terms.kin, x)
+    return planar.stack([m + b for m, b in zip(pm, terms.b_list, strict=True)])
 
 
 def apply_G(terms: TaskTerms, f: Array) -> Array:
     """G f = J M^-1 f (L51)."""
-    return mv(terms.J, solve_spd(terms.M, f))
+    return planar.stack(planar.jacobian_apply(terms.kin, terms.solve(f)))
 
 
 def task_acceleration(terms: TaskTerms, tau: Array) -> Array:
@@ -509,17 +538,24 @@ class Uvms:
         return mv(jacobian(self.params, x[:6]).T, u)
 
     def dynamics(self, t: Array, x: Array, u: Array, w: Array) -> Array:
-        """x' = [q', nu'], nu' = M^-1 (tau - b) + J^-1 d (task) or M^-1 (tau + d - b)."""
+        """x' = [q', nu'], nu' = M^-1 (tau - b) + J^-1 d (task) or M^-1 (tau + d - b);
+        the scalar form of :mod:`fixedtime.plants.uvms_planar` (equal to
+        :func:`dynamics_terms`' arrays, tested)."""
         p = self.params
         q, nu = x[:6], x[6:]
-        M, b = dynamics_terms(p, q, nu)
+        kin = planar.kinematics(p, q, nu)
+        M, heave = planar.mass_matrix(p, kin)
+        b = planar.bias(p, kin, q, nu)
         tau = self.body_input(x, u)
         w = _f(w)
         if self.disturbance_input == "task":
-            nud = solve_spd(M, tau - b) + mv(jacobian_inverse(p, q), w)
+            f = [tau[i] - b[i] for i in range(6)]
+            nud = planar.solve(M, heave, f)
+            nud = [a + c for a, c in zip(nud, planar.jacobian_inverse_apply(kin, w), strict=True)]
         else:
-            nud = solve_spd(M, tau + w - b)
-        return jnp.concatenate([q_dot(q, nu), nud])
+            nud = planar.solve(M, heave, [tau[i] + w[i] - b[i] for i in range(6)])
+        px, py = kin.cpsi * nu[0] - kin.spsi * nu[1], kin.spsi * nu[0] + kin.cpsi * nu[1]
+        return planar.stack([px, py, nu[2], nu[3], nu[4], nu[5], *nud])
 
     def disturbance_terms(self, x: Array, w: Array) -> tuple[Array, Array]:
         """(d, tau_ext): the task-space lumped disturbance and the generalized force."""
@@ -531,8 +567,11 @@ class Uvms:
         return mv(jacobian(p, q), solve_spd(mass_matrix(p, q[4:6]), w)), w
 
     def measure(self, t: Array, x: Array, w: Array) -> UvmsMeasurement:
-        eta, eta_dot = task_state(self.params, x)
-        return UvmsMeasurement(eta=eta, eta_dot=eta_dot, q=x[:6], nu=x[6:])
+        q, nu = x[:6], x[6:]
+        kin = planar.kinematics(self.params, q, nu)
+        eta = planar.stack(planar.end_effector(kin, q))
+        eta_dot = planar.stack(planar.jacobian_apply(kin, nu))
+        return UvmsMeasurement(eta=eta, eta_dot=eta_dot, q=q, nu=nu)
 
     def signals(self, t: Array, x: Array, w: Array) -> dict[str, Array]:
         p = self.params
