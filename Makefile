@@ -3,6 +3,7 @@ PY ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+BENCH_STAMP := $(VENV)/.installed-bench
 
 .PHONY: setup reproduce test test-slow lint bench lock clean
 
@@ -29,10 +30,16 @@ test: lint
 test-slow: setup
 	$(BIN)/python -m pytest -m slow; rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ]
 
-bench: setup
+## the bench extra: the peers of benchmarks/bench_peers.py (python-control, numba, OpenSMC)
+$(BENCH_STAMP): $(STAMP)
+	$(BIN)/python -m pip install -q -c constraints.txt -e ".[test,bench]"
+	touch $(BENCH_STAMP)
+
+bench: $(BENCH_STAMP)
 	for f in benchmarks/bench_*.py; do $(BIN)/python $$f || exit 1; done
 
-lock: setup
+## pins the test and bench extras together
+lock: $(BENCH_STAMP)
 	{ echo "# Pinned versions of a known-good install (pip freeze)."; \
 	  $(BIN)/python -m pip freeze --exclude-editable | grep -v '^fixedtime'; } > constraints.txt
 
