@@ -86,6 +86,11 @@ def test_monte_carlo_sampler_keeps_the_grid_and_builds():
         ({"inertia_uncertainty": [0.3, 0.4, -0.99, 0.4]}, None, None),
         ({"nftsm.p": 11}, ParameterError, "1 < p/q < g/h < 2"),
         ({"euler_angles": [[math.pi, 3.2, 0]] * 4}, SettingError, "euler_angles"),
+        ({"euler_angles": [[math.pi, math.pi, math.pi]] * 4}, ParameterError, r"\(-pi, pi\)"),
+        ({"inertia": [22.0, -20.0, 23.0]}, ParameterError, "no negative or zero principal"),
+        ({"inertia": [1.0, 1.0, 5.0]}, ParameterError, "triangle inequality"),
+        ({"topology_shifts": [[0.0] * 4] * 3}, SettingError, "one per follower"),
+        ({"topology_shifts": [[0.0] * 3] * 4}, SettingError, "topology_shifts"),
     ],
 )
 def test_bad_input_is_refused_before_any_run(over, exc, words):

@@ -522,6 +522,12 @@ class FormationNFTSM:
             f"be {n} x {n}, one row and column per follower (got {dn} x {dn})",
             "eq. 85",
         )
+        require(
+            callable(getattr(self.delays, "max_delay", None)),
+            "delays",
+            "give max_delay() (its longest T_ij, s), so the history buffer can be checked",
+            "eq. 85",
+        )
         longest = float(self.delays.max_delay())
         cover = (int(self.history_length) - 1) * float(self.sample_time)
         if longest > cover + 1e-12:

@@ -297,6 +297,14 @@ def _common(variant: str, output_dt: float = 0.1) -> dict[str, Param]:
         ),  # fmt: skip
         "omega0": Param(OMEGA0_PRINTED, "rad/s", "eq. 82", "printed omega_i(0)", vectors(3)),
         "v0": Param(V0_PRINTED, "m/s", "eq. 82 (km/s)", "printed v_i(0)", vectors(3)),
+        "mass": Param(100.0, "kg", "Sec. 4 (as [22])", "nominal m, controller and plant", real()),
+        "inertia": Param(
+            (22.0, 20.0, 23.0),
+            "kg m^2",
+            "Sec. 4 (as [22])",
+            "nominal principal moments J; must be a rigid body's (positive, I1 + I2 >= I3)",
+            vector(3),
+        ),
         "inertia_uncertainty": Param(
             (0.3, 0.4, 0.3, 0.4), "", "eq. 83", "Delta J_i / J", reals(gt=-1)
         ),
@@ -388,6 +396,8 @@ def gravity(v: Mapping[str, Any]) -> Gravity:
 
 def plant(v: Mapping[str, Any]) -> Formation:
     params = FormationParams(
+        m=float(v["mass"]),
+        J=tuple(float(x) for x in v["inertia"]),
         inertia_uncertainty=tuple(v["inertia_uncertainty"]),
         mass_uncertainty=tuple(v["mass_uncertainty"]),
         offsets=tetrahedron_offsets(v["apex_height"]),
@@ -487,7 +497,7 @@ def history_length(v: Mapping[str, Any]) -> int:
 
 def _context(v: Mapping[str, Any]) -> dict[str, Any]:
     n = _n(v)
-    p = FormationParams()
+    p = plant(v).params  # the nominal J, m (checked: positive definite, a rigid body)
     return {
         "n": n,
         "m": p.m,
