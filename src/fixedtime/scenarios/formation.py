@@ -49,6 +49,7 @@ from fixedtime.controllers.formation_nftsm import (
 from fixedtime.controllers.passive import Passive
 from fixedtime.core import se3
 from fixedtime.core.pytree import pytree_dataclass, replace, stack
+from fixedtime.core.validate import ParameterError
 from fixedtime.disturbances.formation import FormationDisturbance
 from fixedtime.observers.fuzzy import FUZZY_INPUTS, MU7_FORMS, FuzzySets, FuzzySystem
 from fixedtime.plants.spacecraft import (
@@ -479,6 +480,7 @@ def _disturbance(v: Mapping[str, Any], n: int) -> FormationDisturbance:
     )
 
 
+MAX_HISTORY_S = 1e4  # s: a longer delay needs a buffer beyond any run's memory
 VARIANT_DELAY_SCALE = {"no-delays": 0.0, "delay-x0.5": 0.5, "delay-x2": 2.0, "delay-x4": 4.0}
 
 
@@ -491,7 +493,13 @@ def history_length(v: Mapping[str, Any]) -> int:
         return int(v["history_length"])
     names = VARIANTS if v["variant"] == "all" else (v["variant"],)
     scale = max(VARIANT_DELAY_SCALE.get(k, 1.0) for k in names)
-    seconds = max(1, math.ceil(delays(v, scale).max_delay() + MC_DELAY - 1e-9))
+    longest = delays(v, scale).max_delay()
+    if not longest <= MAX_HISTORY_S:
+        raise ParameterError(
+            f"delays must stay below {MAX_HISTORY_S:g} s for a history buffer (the longest "
+            f"T_ij is {longest:.4g} s), eq. 85"
+        )
+    seconds = max(1, math.ceil(longest + MC_DELAY - 1e-9))
     return round(seconds / float(v["control_dt"])) + 1
 
 
