@@ -39,6 +39,7 @@ def test_figures_tables_and_report_written(out):
         "theorem3.csv",
         "bounds.csv",
         "montecarlo.csv",
+        "step_size.csv",
     ):
         assert (out / name).stat().st_size > 0, name
     text = (out / "report.md").read_text()
@@ -53,6 +54,14 @@ def test_ablation_has_every_variant_and_the_paper_run_converges(out):
     paper = abl.iloc[0]
     assert paper["steady max |Phi| [deg]"] < 2e-3
     assert paper["steady max |phi| [mm]"] < 1.0
+
+
+def test_the_10_ms_step_is_adequate(out):
+    step = pd.read_csv(out / "step_size.csv")
+    late = step[step["t [s]"] >= 30]
+    # measured: within 4 % at 30-40 s (attitude) and 1 % (position), as the notes found
+    assert late["|Phi| ratio"].between(0.9, 1.1).all()
+    assert late["|phi| ratio"].between(0.95, 1.05).all()
 
 
 def test_montecarlo_and_theorem3_tables(out):

@@ -55,6 +55,7 @@ POS_BAND = 1e-3  # m: the position transient is over once max_k |phi^k| <= 1 mm 
 STEADY = 30.0  # s: the steady-state window is the last 30 s of the run
 FORCE_MAX, TORQUE_MAX = 10.0, 1.0  # N, N m (Sec. 4)
 SLACK = 1e-9  # relative, round-off of the radial saturation
+STEP_CHECK_S = 40.0  # s: horizon of the 1 ms step-size check
 VARIANT_NAMES = {
     "paper": "the paper's law",
     "no-fuzzy": "no fuzzy term",
@@ -74,6 +75,11 @@ RUNS: dict[str, tuple[RunSpec, str]] = {
         "figs3-6-text-attitudes/nftsm",
     ),
     "ablation": (RunSpec(ABLATION, "nftsm"), "ablation/nftsm"),
+    # the step-size check of notes G15: the first 40 s at a 1 ms control and plant step
+    "figs-1ms": (
+        RunSpec(FIGS, "nftsm", {"t_final": STEP_CHECK_S, "dt": 1e-3, "control_dt": 1e-3}),
+        "figs3-6-1ms/nftsm",
+    ),
 }
 SPREAD_SPECS: dict[str, RunSpec] = {"figs": RunSpec(FIGS, "nftsm")}
 MC_TRIALS, MC_SEED = 8, 11
@@ -416,6 +422,35 @@ def readings_frame(got: Mapping[str, Run]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def step_frame(coarse: Run, fine: Run) -> pd.DataFrame:
+    """max_k |Phi^k| (deg) and max_k |phi^k| (m) per follower at 10, 20, 30, 40 s with the
+    10 ms step and with 1 ms (notes G15: the chattering and the transient should not hinge
+    on the step)."""
+    rows = []
+    for tk in (10.0, 20.0, 30.0, STEP_CHECK_S):
+        vals = {}
+        for lab, run in (("10 ms", coarse), ("1 ms", fine)):
+            t = _t(run)
+            k = int(np.argmin(np.abs(t - tk)))
+            vals[lab] = (attitude_deg(run)[:, k], position_m(run)[:, k])
+        for i in range(len(vals["1 ms"][0])):
+            a10, a1 = vals["10 ms"][0][i], vals["1 ms"][0][i]
+            p10, p1 = vals["10 ms"][1][i], vals["1 ms"][1][i]
+            rows.append(
+                {
+                    "t [s]": tk,
+                    "follower": f"S{i + 1}",
+                    "|Phi| 10 ms [deg]": a10,
+                    "|Phi| 1 ms [deg]": a1,
+                    "|Phi| ratio": a10 / a1,
+                    "|phi| 10 ms [m]": p10,
+                    "|phi| 1 ms [m]": p1,
+                    "|phi| ratio": p10 / p1,
+                }  # fmt: skip
+            )
+    return pd.DataFrame(rows)
+
+
 def followers_frame(run: Run) -> pd.DataFrame:
     att, rate, pos, vel = attitude_deg(run), rate_deg(run), position_m(run), velocity_ms(run)
     t = _t(run)
@@ -657,6 +692,7 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
         "ablation": ablation_frame(got["ablation"]),
         "theorem3": theorem3_frame(run),
         "montecarlo": montecarlo_frame(mc),
+        "step_size": step_frame(run, got["figs-1ms"]),
     }
     for name, df in tables.items():
         df.to_csv(out / f"{name}.csv", index=False)
@@ -710,6 +746,12 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
         doc.image(name, cap)
     doc.heading("Both readings of the initial states")
     doc.table(tables["readings"])
+    doc.heading("Step size")
+    doc.text(
+        f"The first {STEP_CHECK_S:g} s again with a 1 ms control and plant step (notes G15): "
+        "the errors at 10-40 s beside the 10 ms run."
+    )
+    doc.table(tables["step_size"])
     doc.heading("Ablation")
     doc.text(
         "formation/ablation: every variant from the same initial states in one batch. "
