@@ -45,6 +45,7 @@ from jax import Array
 from fixedtime.controllers.arm_nsft import TrueArmModel
 from fixedtime.controllers.tsm import (
     TSMGains,
+    check_switching,
     switching_function,
     tsm_equivalent_acceleration,
     tsm_reaching_rate,
@@ -81,8 +82,7 @@ class ArmTSM:
 
     def __post_init__(self) -> None:
         require(len(tuple(self.gains.K)) == 2, "K", "have 2 entries (2-link arm)", _SRC)
-        switching_function(self.switching, self.Phi)  # refuses an unknown kind
-        require(float(self.Phi) > 0, "Phi", f"be > 0 (got {self.Phi})", "boundary layer")
+        check_switching(self.switching, self.Phi)
 
     def init(self, t0: Array, y0: ArmMeasurement, ref0: JointReference) -> tuple:
         return ()

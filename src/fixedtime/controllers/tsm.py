@@ -92,6 +92,12 @@ def tsm_switch(g: TSMGains, M: Array, sw: Array) -> Array:
     return -M @ (jnp.asarray(g.K) * sw)
 
 
+def check_switching(kind: str, width: float, width_name: str = "Phi") -> None:
+    """Refuse an unknown sw(s) kind or a boundary layer that is not > 0, naming the key."""
+    require(kind in SWITCHING, "switching", f"be one of {SWITCHING} (got {kind!r})")
+    require(float(width) > 0, width_name, f"be > 0 (got {width})", "sat(s / Phi) needs Phi > 0")
+
+
 def switching_function(kind: str, width: float) -> Callable[[Array], Array]:
     """sw(s): ``"sign"`` (the ideal law) or ``"sat"``, the boundary layer sat(s / width)."""
     require(kind in SWITCHING, "switching", f"be one of {SWITCHING} (got {kind!r})")

@@ -34,15 +34,15 @@ import jax.numpy as jnp
 from jax import Array
 
 from fixedtime.controllers.tsm import (
-    SWITCHING,
     TSMGains,
+    check_switching,
     switching_function,
     tsm_equivalent_acceleration,
     tsm_surface,
 )
 from fixedtime.core.blocks import SignalInfo
 from fixedtime.core.pytree import pytree_dataclass, static_field
-from fixedtime.core.validate import length, nonnegative, positive, require
+from fixedtime.core.validate import length, nonnegative, positive
 from fixedtime.plants.uvms import UvmsMeasurement, UvmsParams, task_terms, task_torque
 from fixedtime.references.uvms import TaskReference
 
@@ -65,11 +65,6 @@ def ntsmc_gains(
     return TSMGains(p=p, q=q, beta=beta, K=(float(K),) * 6)
 
 
-def _check_switching(kind: str, width: float) -> None:
-    require(kind in SWITCHING, "switching", f"be one of {SWITCHING} (got {kind!r})")
-    positive("boundary_layer", width, "sat(s / Phi) needs Phi > 0")
-
-
 @pytree_dataclass
 class UvmsNTSMC:
     """Feng-Yu-Man NTSMC in task space (shared TSM core); stateless, no observer."""
@@ -86,7 +81,7 @@ class UvmsNTSMC:
 
     def __post_init__(self) -> None:
         length("K", self.gains.K, 6, "one switching gain per eta channel")
-        _check_switching(self.switching, self.boundary_layer)
+        check_switching(self.switching, self.boundary_layer, "boundary_layer")
 
     def init(self, t0: Array, y0: UvmsMeasurement, ref0: TaskReference) -> tuple:
         return ()
@@ -137,7 +132,7 @@ class UvmsBSMC:
     }
 
     def __post_init__(self) -> None:
-        _check_switching(self.switching, self.boundary_layer)
+        check_switching(self.switching, self.boundary_layer, "boundary_layer")
 
     def init(self, t0: Array, y0: UvmsMeasurement, ref0: TaskReference) -> tuple:
         return ()

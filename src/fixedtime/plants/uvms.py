@@ -26,7 +26,9 @@ Dynamics, L39: M(theta) nu' + C(nu) nu + D(nu) nu + g = tau + tau_ext with
   c = [-r p_v, r p_u, 0, u p_v - v p_u, -dT/dtheta1, -dT/dtheta2], p = M nu: Kirchhoff's
   equations for the vehicle (a Lie subgroup of SE(3), so the roll/pitch constraint moments
   do no work) and Lagrange's for the joints; dM/dtheta in closed form (held against
-  forward-mode autodiff of M(theta) in the tests; AD in the loop cost 5x the step time);
+  forward-mode autodiff of M(theta) in the tests; AD in the loop cost 5x the step time).
+  These 6 x 6 array forms are the reference; the loop runs the same model in the scalar
+  form of :mod:`fixedtime.plants.uvms_planar` (2-5x faster, equal to 1e-12, tested);
 * D(nu) nu = [(X_u + X_uu |u|) u, ..., (N_r + N_rr |r|) r, d_j1 theta1', d_j2 theta2'];
 * g = [0, 0, W - B, 0, 0, 0] (z up: the net weight W - B pulls along -z; default neutral).
 
