@@ -84,16 +84,18 @@ def test_claims_read_the_paper_numbers():
     assert 23.0 <= att <= 25.0
     pos = by[f"Position errors converge within {rep.POS_BY:g} s"]
     assert 80.0 <= pos <= 86.0
-    assert by["S4 is the least accurate in position (steady state)"] == pytest.approx(1.577, rel=1e-3)
+    assert by["S4 is the least accurate in position (steady state)"] == pytest.approx(
+        1.577, rel=1e-3
+    )
 
 
 def test_tables_read_follower_shaped_runs():
     run = TrialRun(_synthetic(), VALUES)
     fol = rep.followers_frame(run)
     assert list(fol.follower) == ["S1", "S2", "S3", "S4"]
-    np.testing.assert_allclose(fol["|R(0) - R_f| [m]"], [1, 1, 1, 3])
+    np.testing.assert_allclose(fol["norm(R(0) - R_f) [m]"], [1, 1, 1, 3])
     th = rep.theorem3_frame(run)
-    assert len(th) == 4 and (th["max ||S_i|| after 30 s"] > 0).all()
+    assert len(th) == 4 and (th["max norm(S_i) after 30 s"] > 0).all()
     abl = rep.ablation_frame(TrialRun(_synthetic(batch=3), VALUES))
     assert list(abl.variant) == [rep.VARIANT_NAMES[k] for k in list(rep.VARIANT_NAMES)[:3]]
     mc = rep.montecarlo_frame(_synthetic(batch=2))

@@ -52,16 +52,16 @@ def test_ablation_has_every_variant_and_the_paper_run_converges(out):
     abl = pd.read_csv(out / "ablation.csv")
     assert len(abl) == 9 and abl.variant.iloc[0] == "the paper's law"
     paper = abl.iloc[0]
-    assert paper["steady max |Phi| [deg]"] < 2e-3
-    assert paper["steady max |phi| [mm]"] < 1.0
+    assert paper["steady max abs(Phi) [deg]"] < 2e-3
+    assert paper["steady max abs(phi) [mm]"] < 1.0
 
 
 def test_the_10_ms_step_is_adequate(out):
     step = pd.read_csv(out / "step_size.csv")
     late = step[step["t [s]"] >= 30]
     # measured: within 4 % at 30-40 s (attitude) and 1 % (position), as the notes found
-    assert late["|Phi| ratio"].between(0.9, 1.1).all()
-    assert late["|phi| ratio"].between(0.95, 1.05).all()
+    assert late["abs(Phi) ratio"].between(0.9, 1.1).all()
+    assert late["abs(phi) ratio"].between(0.95, 1.05).all()
 
 
 def test_montecarlo_and_theorem3_tables(out):
@@ -75,8 +75,8 @@ def test_montecarlo_and_theorem3_tables(out):
 
 def test_measured_numbers_are_the_papers_steady_state_not_its_timeline(out):
     fol = pd.read_csv(out / "followers.csv")
-    assert (fol["steady max |Phi| [deg]"] < 2e-3).all()
-    assert (fol["steady max |omega_t| [deg/s]"] < 4e-4).all()
+    assert (fol["steady max abs(Phi) [deg]"] < 2e-3).all()
+    assert (fol["steady max abs(omega_t) [deg/s]"] < 4e-4).all()
     assert (fol["attitude 2e-3 deg reached [s]"] > 30).any()  # the 30 s claim fails
     assert (fol["position 1 mm reached [s]"] < 85).all()
 

@@ -238,7 +238,7 @@ def checks() -> list[Check]:
             f"Attitude errors fall below {ATT_TOL:g} deg within {ATT_BY:g} s",
             src,
             att_time,
-            at_most(ATT_BY, f"the last time max_k |Phi_i^k| > {ATT_TOL:g} deg, all followers"),
+            at_most(ATT_BY, f"the last time max_k abs(Phi_i^k) > {ATT_TOL:g} deg, all followers"),
             need,
             "s",
             ATT_BY,
@@ -254,7 +254,7 @@ def checks() -> list[Check]:
             f"Angular velocity errors fall below {RATE_TOL:g} deg/s within {ATT_BY:g} s",
             src,
             rate_time,
-            at_most(ATT_BY, f"the last time max_k |omega_tilde^k| > {RATE_TOL:g} deg/s"),
+            at_most(ATT_BY, f"the last time max_k abs(omega_tilde^k) > {RATE_TOL:g} deg/s"),
             need,
             "s",
             ATT_BY,
@@ -296,7 +296,7 @@ def checks() -> list[Check]:
             pos_time,
             at_most(
                 POS_BY * (1 + ABOUT),
-                f"within about {POS_BY:g} s: max_k |phi^k| <= {POS_BAND * 1e3:g} mm for good "
+                f"within about {POS_BY:g} s: max_k abs(phi^k) <= {POS_BAND * 1e3:g} mm for good "
                 f"by {POS_BY:g} s + {ABOUT:.0%}",
             ),
             need,
@@ -305,7 +305,7 @@ def checks() -> list[Check]:
             lambda r, x: (
                 "per follower: "
                 + _per(reached(r["figs"], position_m(r["figs"]), POS_BAND), ".1f")
-                + " s; steady max |phi| "
+                + " s; steady max abs(phi) "
                 + _per(1e3 * steady_max(r["figs"], position_m(r["figs"])), ".3g")
                 + " mm"
             ),
@@ -328,12 +328,12 @@ def checks() -> list[Check]:
             "S4 is the least accurate in position (steady state)",
             "Sec. 4, Fig. 5",
             s4_ratio,
-            at_least(1.0, "S4's max |phi| over the last 30 s above every other's", strict=True),
+            at_least(1.0, "S4's max abs(phi) over the last 30 s above every other's", strict=True),
             need,
             "x",
             "S4 poor",
             lambda r, x: (
-                "steady max |phi|: "
+                "steady max abs(phi): "
                 + _per(1e3 * steady_max(r["figs"], position_m(r["figs"])), ".3g")
                 + " mm"
             ),
@@ -344,18 +344,20 @@ def checks() -> list[Check]:
             "S4's initial translational error is the largest (the text's explanation)",
             "Sec. 4",
             s4_initial,
-            at_least(1.0, "|R_4(0) - R_4f| above every other's", strict=True),
+            at_least(1.0, "norm(R_4(0) - R_4f) above every other's", strict=True),
             need,
             "x",
             "S4 largest",
-            lambda r, x: "|R_i(0) - R_if|: " + _per(initial_offset_error(r["figs"]), ".3g") + " m",
+            lambda r, x: (
+                "norm(R_i(0) - R_if): " + _per(initial_offset_error(r["figs"]), ".3g") + " m"
+            ),
             s4_moved,
         ),
         Check(
             f"Control forces within {FORCE_MAX:g} N",
             "Sec. 4 (saturation)",
             lambda r: input_peaks(r["figs"])[1],
-            at_most(FORCE_MAX * (1 + SLACK), "max ||u_i||, applied, all followers"),
+            at_most(FORCE_MAX * (1 + SLACK), "max norm(u_i), applied, all followers"),
             need,
             "N",
             FORCE_MAX,
@@ -370,7 +372,7 @@ def checks() -> list[Check]:
             f"Control torques within {TORQUE_MAX:g} N m",
             "Sec. 4 (saturation)",
             lambda r: input_peaks(r["figs"])[0],
-            at_most(TORQUE_MAX * (1 + SLACK), "max ||tau_i||, applied, all followers"),
+            at_most(TORQUE_MAX * (1 + SLACK), "max norm(tau_i), applied, all followers"),
             need,
             "N m",
             TORQUE_MAX,
@@ -394,13 +396,15 @@ def _summary_row(run: Run) -> dict[str, Any]:
         "attitude 2e-3 deg reached [s]": float(reached(run, att, ATT_TOL).max()),
         "rate 4e-4 deg/s reached [s]": float(reached(run, rate, RATE_TOL).max()),
         "position 1 mm reached [s]": float(reached(run, pos, POS_BAND).max()),
-        "steady max |Phi| [deg]": float(np.nanmax(steady_max(run, att))) if finite else np.nan,
-        "steady max |omega_t| [deg/s]": float(np.nanmax(steady_max(run, rate)))
+        "steady max abs(Phi) [deg]": float(np.nanmax(steady_max(run, att))) if finite else np.nan,
+        "steady max abs(omega_t) [deg/s]": float(np.nanmax(steady_max(run, rate)))
         if finite
         else np.nan,
-        "steady max |phi| [mm]": 1e3 * float(np.nanmax(steady_max(run, pos))) if finite else np.nan,
-        "max |phi| after 30 s [mm]": 1e3 * float(np.nanmax(pos[:, t >= 30])),
-        "mean ||u|| after 60 s [N]": float(np.nanmean(force[:, t >= 60])),
+        "steady max abs(phi) [mm]": 1e3 * float(np.nanmax(steady_max(run, pos)))
+        if finite
+        else np.nan,
+        "max abs(phi) after 30 s [mm]": 1e3 * float(np.nanmax(pos[:, t >= 30])),
+        "mean norm(u) after 60 s [N]": float(np.nanmean(force[:, t >= 60])),
     }
 
 
@@ -440,12 +444,12 @@ def step_frame(coarse: Run, fine: Run) -> pd.DataFrame:
                 {
                     "t [s]": tk,
                     "follower": f"S{i + 1}",
-                    "|Phi| 10 ms [deg]": a10,
-                    "|Phi| 1 ms [deg]": a1,
-                    "|Phi| ratio": a10 / a1,
-                    "|phi| 10 ms [m]": p10,
-                    "|phi| 1 ms [m]": p1,
-                    "|phi| ratio": p10 / p1,
+                    "abs(Phi) 10 ms [deg]": a10,
+                    "abs(Phi) 1 ms [deg]": a1,
+                    "abs(Phi) ratio": a10 / a1,
+                    "abs(phi) 10 ms [m]": p10,
+                    "abs(phi) 1 ms [m]": p1,
+                    "abs(phi) ratio": p10 / p1,
                 }  # fmt: skip
             )
     return pd.DataFrame(rows)
@@ -460,20 +464,20 @@ def followers_frame(run: Run) -> pd.DataFrame:
     return pd.DataFrame(
         {
             "follower": [f"S{i + 1}" for i in range(att.shape[0])],
-            "|R(0) - R_f| [m]": initial_offset_error(run),
-            "max |Phi| at 30 s [deg]": att[:, i30],
+            "norm(R(0) - R_f) [m]": initial_offset_error(run),
+            "max abs(Phi) at 30 s [deg]": att[:, i30],
             "attitude 2e-3 deg reached [s]": reached(run, att, ATT_TOL),
             "rate 4e-4 deg/s reached [s]": reached(run, rate, RATE_TOL),
-            "max |phi| at 85 s [mm]": 1e3 * pos[:, i85],
+            "max abs(phi) at 85 s [mm]": 1e3 * pos[:, i85],
             "position 1 mm reached [s]": reached(run, pos, POS_BAND),
-            "steady max |Phi| [deg]": steady_max(run, att),
-            "steady max |omega_t| [deg/s]": steady_max(run, rate),
-            "steady max |phi| [mm]": 1e3 * steady_max(run, pos),
-            "steady max |v_t| [mm/s]": 1e3 * steady_max(run, vel),
+            "steady max abs(Phi) [deg]": steady_max(run, att),
+            "steady max abs(omega_t) [deg/s]": steady_max(run, rate),
+            "steady max abs(phi) [mm]": 1e3 * steady_max(run, pos),
+            "steady max abs(v_t) [mm/s]": 1e3 * steady_max(run, vel),
             "torque saturated until [s]": [last_exceedance(t, x, TORQUE_MAX) for x in tc],
             "force saturated until [s]": [last_exceedance(t, x, FORCE_MAX) for x in fc],
             "min lambda": np.asarray(run.dataset["lambda"].transpose("follower", "time")).min(-1),
-            "max ||W||": np.asarray(run.dataset["W_norm"].transpose("follower", "time")).max(-1),
+            "max norm(W)": np.asarray(run.dataset["W_norm"].transpose("follower", "time")).max(-1),
         }
     )
 
@@ -498,8 +502,8 @@ def theorem3_frame(run: Run, gains: NftsmGains | None = None) -> pd.DataFrame:
                 "follower": f"S{i + 1}",
                 "median Delta_i after 30 s": float(np.median(d)),
                 "min Delta_i after 30 s": float(np.min(d)),
-                "max ||S_i|| after 30 s": float(S[i, late].max()),
-                "share of samples with ||S_i|| <= Delta_i (after 30 s)": float(
+                "max norm(S_i) after 30 s": float(S[i, late].max()),
+                "share of samples with norm(S_i) <= Delta_i (after 30 s)": float(
                     np.mean(S[i, late] <= d)
                 ),
                 "share with Delta_i infinite (K3 singular, V_tilde^k = 0)": float(
@@ -508,7 +512,7 @@ def theorem3_frame(run: Run, gains: NftsmGains | None = None) -> pd.DataFrame:
                 "median eta bound (eq. 81) after 30 s": float(
                     np.median(res["eta_bound"][i, late].min(-1))
                 ),
-                "max |eta^k| after 30 s": float(eta[i, late].max()),
+                "max abs(eta^k) after 30 s": float(eta[i, late].max()),
             }
         )
     return pd.DataFrame(rows)
@@ -532,7 +536,7 @@ def montecarlo_frame(ds: xr.Dataset) -> pd.DataFrame:
                 "trials": n,
             }  # fmt: skip
         )
-    steady = df["steady max |Phi| [deg]"].to_numpy(float)
+    steady = df["steady max abs(Phi) [deg]"].to_numpy(float)
     out.append(
         {
             "quantity": "share completed",
@@ -545,7 +549,7 @@ def montecarlo_frame(ds: xr.Dataset) -> pd.DataFrame:
     )
     out.append(
         {
-            "quantity": f"share with steady |Phi| <= {ATT_TOL:g} deg",
+            "quantity": f"share with steady abs(Phi) <= {ATT_TOL:g} deg",
             "mean": float(np.mean(steady <= ATT_TOL)),
             "sd": np.nan,
             "min": np.nan,
@@ -594,7 +598,7 @@ def figure_inputs(run: Run, name: str, limit: float, unit: str, path: Path) -> P
     for i, ax in enumerate(axes):
         for k, c in enumerate("xyz"):
             ax.plot(t, app[i, :, k], lw=0.8, label=f"{c} applied")
-        ax.plot(t, np.minimum(cmd[i], 3 * limit), "k:", lw=0.8, label="||commanded|| (clipped)")
+        ax.plot(t, np.minimum(cmd[i], 3 * limit), "k:", lw=0.8, label="norm(commanded) (clipped)")
         ax.axhline(limit, color="r", lw=0.6)
         ax.axhline(-limit, color="r", lw=0.6)
         ax.set_ylabel(f"S{i + 1} [{unit}]")
@@ -611,15 +615,15 @@ def figure_sliding(run: Run, path: Path) -> Path:
     D = residual_sets(_fc(run, "V_rel"), NftsmGains(), np.array([22, 20, 23, 100, 100, 100.0]))
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for i in range(S.shape[0]):
-        (line,) = axes[0].semilogy(t, S[i], lw=0.9, label=f"||S_{i + 1}||")
+        (line,) = axes[0].semilogy(t, S[i], lw=0.9, label=f"norm(S_{i + 1})")
         d = np.where(np.isfinite(D["Delta"][i]), D["Delta"][i], np.nan)
         axes[0].semilogy(t, d, ":", color=line.get_color(), lw=0.7)
         axes[1].plot(t, np.asarray(run.dataset["W_norm"].transpose("follower", "time"))[i],
-                     lw=0.9, label=f"||W_{i + 1}||")  # fmt: skip
-    axes[0].set_ylabel("||S_i|| (solid), Delta_i of eq. 68 (dotted)")
+                     lw=0.9, label=f"norm(W_{i + 1})")  # fmt: skip
+    axes[0].set_ylabel("norm(S_i) (solid), Delta_i of eq. 68 (dotted)")
     axes[0].legend(ncol=4, fontsize=8)
     axes[0].grid(alpha=0.3, which="both")
-    axes[1].set_ylabel("||W_i|| (lambda = 1 where <= F_M)")
+    axes[1].set_ylabel("norm(W_i) (lambda = 1 where <= F_M)")
     axes[1].set_xlabel("t [s]")
     axes[1].grid(alpha=0.3)
     fig.suptitle(f"Sliding variables and fuzzy weights ({LABEL})", fontsize=10)
@@ -636,8 +640,8 @@ def figure_ablation(run: Run, path: Path) -> Path:
         axes[0].semilogy(t, attitude_deg(tr).max(0), lw=0.9, label=VARIANT_NAMES.get(lab, lab))
         axes[1].semilogy(t, position_m(tr).max(0), lw=0.9)
     axes[0].axhline(ATT_TOL, color="k", lw=0.6, ls="--")
-    axes[0].set_ylabel("max_i,k |Phi_i^k| [deg]")
-    axes[1].set_ylabel("max_i,k |phi_i^k| [m]")
+    axes[0].set_ylabel("max_i,k abs(Phi_i^k) [deg]")
+    axes[1].set_ylabel("max_i,k abs(phi_i^k) [m]")
     axes[1].set_xlabel("t [s]")
     for ax in axes:
         ax.grid(alpha=0.3, which="both")
@@ -735,7 +739,7 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
     doc.heading("Figures 7-9 (missing from the extraction): inputs and sliding variables")
     doc.text(
         "The extraction loses the discussion of Figs. 7-9; we plot the applied torques and "
-        "forces with the commanded norms, and ||S_i|| with Theorem 3's Delta_i and the fuzzy "
+        "forces with the commanded norms, and norm(S_i) with Theorem 3's Delta_i and the fuzzy "
         "weights."
     )
     for name, cap in (
@@ -763,7 +767,7 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
     doc.heading("Theorem 3's residual sets along the run (bound table)")
     doc.text(
         "Delta_i = min(sqrt(c1/(a1 a3)), sqrt((c1/a2)^(2/(gamma+1))/a3)) with K3 = diag(p beta "
-        "|V_tilde|^(p/q-1)/q) evaluated on the logged V_tilde. K3 vanishes with any "
+        "abs(V_tilde)^(p/q-1)/q) evaluated on the logged V_tilde. K3 vanishes with any "
         "component of V_tilde, so Delta_i is unbounded (vacuous) wherever one component "
         "crosses zero, and large when the velocity errors are small: the set is not a "
         "uniform bound. The notes' second reading also finds sym(G) indefinite at S3's "
