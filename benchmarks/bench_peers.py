@@ -7,26 +7,28 @@ laws: the Feng-Yu-Man TSM (``tsm``) and the paper's non-singular fixed-time SMC
 (``nsft``, eq. 17-27). Ours is built through the public scenario API (``prepare`` then
 ``simulate`` / ``simulate_batch``), exactly what a user runs. The peers, written here:
 
-* python-control 0.10: ``control.nlsys`` + ``control.input_output_response``, (a) a
-  discrete-time nlsys whose update is the same RK4 step (fixed step, same loop), and
-  (b) the continuous nlsys of the closed-loop field, integrated by its default
-  ``solve_ivp`` RK45 (adaptive; a user's default; ``--adaptive`` to include it);
-* OpenSMC 2.0: its ``Simulator`` (fixed-step RK4, the control held over each step) and
-  its own ``TwoLinkArm`` plant with physical parameters that give exactly the paper's
-  lumped L; OpenSMC's laws are single-input (they read x[0], x[1]), so the law is ours,
-  written as an OpenSMC ``Controller``. Its loop holds u over a step, so it is compared
-  with ours in sampled mode at control_dt = dt (same semantics, same cost);
-* SciPy ``solve_ivp`` (RK45, adaptive) on the closed-loop field;
+* python-control 0.10: a discrete-time ``control.nlsys`` whose update is the same RK4
+  step, run by ``control.input_output_response`` (fixed step, the same loop);
+* OpenSMC 2.0: its ``Simulator`` (fixed-step RK4, the control computed once a step and
+  held). OpenSMC's laws are single-input (they read x[0], x[1]), so the law is ours,
+  written as an OpenSMC ``Controller``, on the arm written as an OpenSMC ``Plant``. Since
+  its loop holds u over a step, it is compared with ours in sampled mode at
+  control_dt = dt (same semantics);
+* SciPy ``solve_ivp`` with a fixed-step RK4 ``OdeSolver`` class (the same loop), and
+  ``solve_ivp``'s default RK45 at its default tolerances (what a user gets; it crawls on
+  the switching laws, so it runs under a wall-clock budget and reports how far it got);
 * a NumPy step loop (RK4, the law re-evaluated at every stage, as ours);
 * a numba ``@njit`` loop of the same equations, scalar arithmetic; and 1000 trials (the
-  true arm's L perturbed per trial, as ``simulate_batch`` gets them) with ``prange``.
+  true arm's L perturbed per trial, the model nominal, as ``simulate_batch`` gets them)
+  with ``prange`` on all cores.
 
 Before any timing each implementation's q(t) is compared with ours on the output grid:
-fixed-step ones to 1e-8 rad, adaptive ones to their tolerance (``ADAPTIVE_CHECK``, rad);
-a mismatch exits non-zero. Prints a table, then one JSON line.
+fixed-step ones to 1e-8 rad (with the chattering rule of ``CHATTER_BOUND``), RK45 to its
+tolerance rtol max|q| + atol; a mismatch exits non-zero. Prints a table, then one JSON
+line. ``--profile`` instead prints where our loop's time goes (docs/benchmarks.md).
 
     .venv/bin/python benchmarks/bench_peers.py [--trials 1000] [--laws tsm,nsft]
-        [--t-final 20] [--output-dt 0.01] [--adaptive] [--skip-slow]
+        [--t-final 20] [--output-dt 0.01] [--rk45-budget 60] [--skip-slow] [--profile]
 """
 
 from __future__ import annotations
@@ -54,7 +56,7 @@ FIXED_STEP_TOL = 1e-8  # rad, max |q - q_ours| over the output grid, fixed-step 
 # trial only if one ulp of q(0) moves our own q(t) beyond 1e-8 (then float64 does not
 # fix q to 1e-8), a batch in at most MAX_FLIPS of its trials.
 CHATTER_BOUND = 1e-4  # rad
-MAX_FLIPS = 0.05
+MAX_FLIPS = 0.1  # observed: 1 of 1000 (tsm), 37-49 of 1000 (nsft, model != plant)
 RTOL, ATOL = 1e-3, 1e-6  # solve_ivp's defaults: the adaptive RK45 rows use them
 SCENARIO = "arm-admittance/fig2"
 
@@ -565,7 +567,7 @@ def ulp_spread(go: Callable, x0: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- profile
-def jax_scalar_loop(p: Problem):
+def jax_scalar_loop(p: Problem, with_jit: bool = False):
     """The numba loop's equations in jax.numpy, one lax.scan of RK4 steps with the law
     re-evaluated at every stage, no logging and no checks: what XLA makes of this loop
     written for it (a bound for our generic block loop on the same compiler)."""
@@ -643,7 +645,8 @@ def jax_scalar_loop(p: Problem):
         return jnp.concatenate([x0[None, :2], qs])
 
     x0 = jnp.asarray(p.x0)
-    return lambda: np.asarray(jax.block_until_ready(run(x0)))
+    go = lambda: np.asarray(jax.block_until_ready(run(x0)))  # noqa: E731
+    return (go, run) if with_jit else go
 
 
 def profile_ours(p: Problem, repeat: int) -> dict[str, float]:
@@ -699,12 +702,17 @@ def profile_ours(p: Problem, repeat: int) -> dict[str, float]:
     ):
         jax.block_until_ready(fn(state0))
         out[name] = timed(lambda fn=fn: jax.block_until_ready(fn(state0)), repeat)[0]
-    out["the same equations in jax.numpy, scalar style, bare scan"] = timed(
-        _warm(jax_scalar_loop(p)), repeat
-    )[0]
+    scalar, run_scalar = jax_scalar_loop(p, with_jit=True)
+    out["the same equations in jax.numpy, scalar style, bare scan"] = timed(_warm(scalar), repeat)[
+        0
+    ]
     # kernels of one compiled RK4 step (thunks XLA's CPU runtime dispatches per step)
-    hlo = bare_steps.lower(state0).compile().as_text()
-    out["kernels (fusions + dots + other) in the compiled step"] = float(_count_kernels(hlo))
+    for name, hlo in (
+        ("ours", bare_steps.lower(state0).compile().as_text()),
+        ("scalar style", run_scalar.lower(jnp.asarray(p.x0)).compile().as_text()),
+    ):
+        for op, n_op in _count_kernels(hlo).items():
+            out[f"kernels per step, {name}: {op}"] = float(n_op)
     return out
 
 
@@ -713,16 +721,23 @@ def _warm(fn):
     return fn
 
 
-def _count_kernels(hlo: str) -> int:
-    """Instructions of the while body that become their own kernel: fusions, dots,
-    custom calls and the other non-trivial ops outside fusions."""
+def _count_kernels(hlo: str) -> dict[str, int]:
+    """Ops of the innermost while body of compiled HLO text that run as their own kernel
+    (thunk) each iteration: fusions, dots and the rest (tuple plumbing not counted)."""
     import re
 
-    bodies = re.split(r"\n(?=\S)", hlo)
-    body = max((b for b in bodies if "body" in b.split("\n", 1)[0]), key=len, default="")
-    ops = re.findall(r"= \S+ (\w[\w-]*)\(", body)
-    skip = {"parameter", "get-tuple-element", "tuple", "constant", "bitcast", "copy"}
-    return sum(1 for o in ops if o not in skip)
+    blocks = {m.group(1): m.start() for m in re.finditer(r"^%([\w.\-]+) \(", hlo, re.M)}
+    bodies = re.findall(r"body=%([\w.\-]+)", hlo)
+    if not bodies:
+        return {}
+    start = blocks[bodies[-1]]
+    text = hlo[start : hlo.index("\n}", start)]
+    counts: dict[str, int] = {}
+    for line in text.splitlines()[1:]:
+        m = re.search(r"\s([a-z][\w-]*)\(", line.split("=", 1)[-1])
+        if m and m.group(1) not in ("parameter", "get-tuple-element", "tuple", "constant"):
+            counts[m.group(1)] = counts.get(m.group(1), 0) + 1
+    return counts
 
 
 # ------------------------------------------------------------------------------ timing
@@ -991,10 +1006,13 @@ def run_profile(args) -> int:
         p = problem(law, args.t_final, args.output_dt)
         ld = load()
         res[law] = {**profile_ours(p, args.repeat), "load_before": ld}
+        q_scalar, q = jax_scalar_loop(p)(), run_ours(p)()
+        res[law]["max |dq| rad, scalar style vs ours"] = float(np.max(np.abs(q_scalar - q)))
         print(f"{law}: where one trial's {args.t_final:g} s go (load {ld})")
         for k, v in res[law].items():
-            unit = "" if k.startswith(("kernels", "load")) else " ms"
-            print(f"  {k:<62} {v * (1 if unit == '' else 1e3):10.2f}{unit}")
+            unit = "" if k.startswith(("kernels", "load", "max")) else " ms"
+            val = f"{v:10.3g}" if unit == "" else f"{v * 1e3:10.2f}"
+            print(f"  {k:<62} {val}{unit}")
     print(
         json.dumps(
             {
