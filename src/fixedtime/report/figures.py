@@ -18,7 +18,9 @@ def _components(da: xr.DataArray) -> list[tuple[str, xr.DataArray]]:
     if not extra:
         return [("", da)]
     dim = extra[0]
-    return [(str(c), da.sel({dim: c})) for c in da[dim].values]
+    # a named axis (e.g. a formation's ``follower``) says so in the panel's label
+    name = (lambda c: str(c)) if dim.endswith("_component") else (lambda c: f"{dim} {c}")
+    return [(name(c), da.sel({dim: c})) for c in da[dim].values]
 
 
 def plot_signal(
