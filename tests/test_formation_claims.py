@@ -100,3 +100,10 @@ def test_tables_read_follower_shaped_runs():
     assert list(abl.variant) == [rep.VARIANT_NAMES[k] for k in list(rep.VARIANT_NAMES)[:3]]
     mc = rep.montecarlo_frame(_synthetic(batch=2))
     assert (mc.trials == 2).all()
+
+
+def test_delay_condition_fails_over_the_whole_matrices_and_holds_per_block():
+    c = rep.delay_condition()
+    # lmin(k_ij) = 4, lmax(k_j1) = 5: 16 (0.9) - 25 < 0; blocks 16 (0.9) - 4, 100 (0.9) - 25
+    assert c["whole matrices"] == pytest.approx(16 * 0.9 - 25)
+    assert c["attitude block"] > 0 and c["translation block"] > 0

@@ -482,6 +482,24 @@ def followers_frame(run: Run) -> pd.DataFrame:
     )
 
 
+def delay_condition(gains: NftsmGains | None = None, T_dot: float = 0.1) -> dict[str, float]:
+    """The gain condition of Theorems 2-3, 4 l (lmin(K3 k_ij) - l)(1 - T') > lmax(K3 k_j1)^2,
+    at its best l = lmin/2 and K3 = I (it scales as K3^2), with the worst T' = 0.1 of eq. 85:
+    margin lmin^2 (1 - T') - lmax^2 over the whole 6 x 6 matrices and per 3 x 3 block
+    (attitude, translation); negative means the condition fails."""
+    g = gains or NftsmGains()
+    kij, kj1 = np.asarray(g.k_ij), np.asarray(g.k_j1)
+
+    def margin(a: np.ndarray, b: np.ndarray) -> float:
+        return float(a.min() ** 2 * (1 - T_dot) - b.max() ** 2)
+
+    return {
+        "whole matrices": margin(kij, kj1),
+        "attitude block": margin(kij[:3], kj1[:3]),
+        "translation block": margin(kij[3:], kj1[3:]),
+    }
+
+
 def theorem3_frame(run: Run, gains: NftsmGains | None = None) -> pd.DataFrame:
     """Theorem 3 (eq. 68, 81) evaluated along the run: Delta_i(t) from K3_i(t) (which
     depends on V_tilde) against ||S_i(t)||, and the configuration bound against |eta|."""
@@ -775,6 +793,15 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
         "misapplied: Theorem 3 is read here as practical finite-time at best."
     )
     doc.table(tables["theorem3"])
+    cond = delay_condition()
+    doc.text(
+        "The delay condition of Theorems 2-3, 4 l (lambda_min(K3 k_ij) - l)(1 - T') > "
+        "lambda_max(K3 k_j1)^2, at its best l and T' = 0.1 (eq. 85), K3 = I (it scales as "
+        "K3^2): margin lambda_min^2 (1 - T') - lambda_max^2 = "
+        + ", ".join(f"{k} {v:.3g}" for k, v in cond.items())
+        + ". Over the whole matrices Table 1's gains break it (the notes' reading); per block "
+        "it holds. The theorems also assume 0 < T' < 1, which eq. 85 violates half the time."
+    )
     doc.heading("Monte Carlo (beyond the paper)")
     doc.text(
         f"formation/montecarlo, {MC_TRIALS} trials (seed {MC_SEED}): per follower Delta J/J "
