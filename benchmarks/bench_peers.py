@@ -689,7 +689,16 @@ def profile_ours(p: Problem, repeat: int) -> dict[str, float]:
         return jax.lax.scan(body, state[0], jnp.arange(4 * n))[0]
 
     @jax.jit
-    def bare_steps(state):
+    def bare_steps(state):  # the step counter carried
+        def body(c, _):
+            s, k = c
+            t = k * cfg.dt
+            return (_continuous_step(loop, cfg, t, t + cfg.dt, s), k + 1), None
+
+        return jax.lax.scan(body, (state, jnp.asarray(0)), None, length=n)[0][0]
+
+    @jax.jit
+    def bare_steps_xs(state):  # the step index scanned over, as loop.py's inner scan does
         def body(s, k):
             t = k * cfg.dt
             return _continuous_step(loop, cfg, t, t + cfg.dt, s), None
@@ -699,6 +708,7 @@ def profile_ours(p: Problem, repeat: int) -> dict[str, float]:
     for name, fn in (
         ("law alone (controller + actuator, 4 per step), bare scan", law_only),
         ("our RK4 step in a bare scan (no checks, no log)", bare_steps),
+        ("  same, scanning over arange(20000) for the step index", bare_steps_xs),
     ):
         jax.block_until_ready(fn(state0))
         out[name] = timed(lambda fn=fn: jax.block_until_ready(fn(state0)), repeat)[0]
