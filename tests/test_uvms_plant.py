@@ -462,3 +462,15 @@ def test_scalar_hot_path_equals_the_array_reference(added):
         np.testing.assert_allclose(
             pl.stack(pl.end_effector(kin, q)), uvms.forward_kinematics(p, q), atol=1e-14
         )
+        x = jnp.concatenate([q, nu])
+        for where in ("task", "generalized"):
+            plant = uvms.Uvms(p, disturbance_input=where)
+            sig = plant.signals(0.0, x, f)
+            np.testing.assert_allclose(sig["kinetic_energy"], uvms.kinetic_energy(p, x), rtol=1e-13)
+            P_ref, L_ref = uvms.inertial_impulse(p, x)
+            np.testing.assert_allclose(sig["impulse_linear"], P_ref, atol=1e-11)
+            np.testing.assert_allclose(sig["impulse_angular"], L_ref, atol=1e-11)
+            M_inv_f = jnp.linalg.solve(M, f)
+            want = (f, M @ (Jinv @ f)) if where == "task" else (J @ M_inv_f, f)
+            np.testing.assert_allclose(sig["d"], want[0], atol=1e-12)
+            np.testing.assert_allclose(sig["tau_ext"], want[1], atol=1e-11)

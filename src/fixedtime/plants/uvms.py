@@ -48,7 +48,6 @@ import jax.numpy as jnp
 from jax import Array
 
 from fixedtime.core.blocks import SignalInfo
-from fixedtime.core.linalg import solve_spd
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import length, nonnegative, positive, require
 from fixedtime.plants import uvms_planar as planar
@@ -562,11 +561,13 @@ class Uvms:
     def disturbance_terms(self, x: Array, w: Array) -> tuple[Array, Array]:
         """(d, tau_ext): the task-space lumped disturbance and the generalized force."""
         p = self.params
-        q = x[:6]
+        q, nu = x[:6], x[6:]
+        kin = planar.kinematics(p, q, nu)
         w = _f(w)
         if self.disturbance_input == "task":
-            return w, mv(mass_matrix(p, q[4:6]), mv(jacobian_inverse(p, q), w))
-        return mv(jacobian(p, q), solve_spd(mass_matrix(p, q[4:6]), w)), w
+            return w, planar.stack(planar.momentum(p, kin, planar.jacobian_inverse_apply(kin, w)))
+        M, heave = planar.mass_matrix(p, kin)
+        return planar.stack(planar.jacobian_apply(kin, planar.solve(M, heave, w))), w
 
     def measure(self, t: Array, x: Array, w: Array) -> UvmsMeasurement:
         q, nu = x[:6], x[6:]
@@ -576,23 +577,28 @@ class Uvms:
         return UvmsMeasurement(eta=eta, eta_dot=eta_dot, q=q, nu=nu)
 
     def signals(self, t: Array, x: Array, w: Array) -> dict[str, Array]:
+        """The logs, in the scalar forms (kinetic energy 1/2 nu^T M nu, impulse M nu in
+        {E} as :func:`inertial_impulse`)."""
         p = self.params
-        eta, eta_dot = task_state(p, x)
+        q, nu = x[:6], x[6:]
+        y = self.measure(t, x, w)
         d, tau_ext = self.disturbance_terms(x, w)
-        P, L = inertial_impulse(p, x)
+        kin = planar.kinematics(p, q, nu)
+        pm = planar.momentum(p, kin, nu)
+        P = jnp.stack([*planar.rotate(kin, pm[0], pm[1]), pm[2]])
         return {
-            "eta": eta,
-            "eta_dot": eta_dot,
-            "q": x[:6],
-            "nu": x[6:],
+            "eta": y.eta,
+            "eta_dot": y.eta_dot,
+            "q": q,
+            "nu": nu,
             "d": d,
             "tau_ext": tau_ext,
-            "kinetic_energy": kinetic_energy(p, x),
+            "kinetic_energy": 0.5 * sum(a * b for a, b in zip(pm, nu, strict=True)),
             "vehicle_position": x[:3],
             "vehicle_yaw": x[3],
-            "ee_position": eta[:3],
+            "ee_position": y.eta[:3],
             "impulse_linear": P,
-            "impulse_angular": L,
+            "impulse_angular": pm[3] + q[0] * P[1] - q[1] * P[0],
         }
 
     def violations(self, t: Array, x: Array) -> Array:

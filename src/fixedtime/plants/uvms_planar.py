@@ -239,7 +239,8 @@ def solve(M: list[list[Any]], heave: Any, f: Any) -> list:
     return [x[0], x[1], f[2] / heave, x[2], x[3], x[4]]
 
 
-def _rotate(kin: Kin, x: Any, y: Any) -> tuple[Any, Any]:
+def rotate(kin: Kin, x: Any, y: Any) -> tuple[Any, Any]:
+    """R(psi) [x, y] (the x-y rows of the yaw rotation)."""
     return kin.cpsi * x - kin.spsi * y, kin.spsi * x + kin.cpsi * y
 
 
@@ -248,7 +249,7 @@ def jacobian_apply(kin: Kin, x: Any) -> list:
     ee = kin.ee
     bx = x[0] - x[3] * ee.Y + ee.Jx[0] * x[4] + ee.Jx[1] * x[5]
     by = x[1] + x[3] * ee.X + ee.Jy[0] * x[4] + ee.Jy[1] * x[5]
-    ex, ey = _rotate(kin, bx, by)
+    ex, ey = rotate(kin, bx, by)
     return [ex, ey, x[2], x[3], x[4], x[5]]
 
 
@@ -271,14 +272,14 @@ def jacobian_dot_nu(kin: Kin, nu: Any) -> list:
     # w' at fixed nu, plus R' w = R (r e_z x w)
     wdx = -r * ee.Yd + ee.Jxd[0] * t1 + ee.Jxd[1] * t2 - r * wy
     wdy = r * ee.Xd + ee.Jyd[0] * t1 + ee.Jyd[1] * t2 + r * wx
-    ex, ey = _rotate(kin, wdx, wdy)
+    ex, ey = rotate(kin, wdx, wdy)
     zero = jnp.zeros_like(ex)
     return [ex, ey, zero, zero, zero, zero]
 
 
 def end_effector(kin: Kin, q: Array) -> list:
     """eta = [p_v + R r_ee, psi, theta1, theta2]."""
-    ex, ey = _rotate(kin, kin.ee.X, kin.ee.Y)
+    ex, ey = rotate(kin, kin.ee.X, kin.ee.Y)
     return [q[0] + ex, q[1] + ey, q[2] + kin.mount_z, q[3], q[4], q[5]]
 
 

@@ -468,6 +468,20 @@ def _time_last(da: xr.DataArray) -> np.ndarray:
     return np.asarray(da.transpose(*dims, "time", *comp).values, float)
 
 
+@jax.jit
+def _model_mismatch(
+    true: uvms.UvmsParams, nom: uvms.UvmsParams, q: jax.Array, nu: jax.Array, tau: jax.Array
+) -> jax.Array:
+    """(F + G tau) - (F_hat + G_hat tau) along samples (rows): compiled once per shape, the
+    parameters are arguments (a Monte Carlo chunk derives every trial through it)."""
+
+    def one(qi: jax.Array, nui: jax.Array, ti: jax.Array) -> jax.Array:
+        a_true = uvms.task_acceleration(uvms.task_terms(true, qi, nui), ti)
+        return a_true - uvms.task_acceleration(uvms.task_terms(nom, qi, nui), ti)
+
+    return jax.vmap(one)(q, nu, tau)
+
+
 def with_lumped_disturbance(ds: xr.Dataset, v: Mapping[str, Any]) -> xr.Dataset:
     """``d_lumped``: what the FTDO's z2 estimates, eta'' - (F_hat + G_hat tau) =
     d + (F + G tau) - (F_hat + G_hat tau) with the true plant's and the nominal model's F,
@@ -475,13 +489,8 @@ def with_lumped_disturbance(ds: xr.Dataset, v: Mapping[str, Any]) -> xr.Dataset:
     true, nom = true_params(v), nominal_params(v)
     q, nu, tau, d = (_time_last(ds[k]) for k in ("q", "nu", "tau", "d"))
     shape = q.shape
-    flat = [a.reshape(-1, 6) for a in (q, nu, tau)]
-
-    def mismatch(qi: jax.Array, nui: jax.Array, ti: jax.Array) -> jax.Array:
-        a_true = uvms.task_acceleration(uvms.task_terms(true, qi, nui), ti)
-        return a_true - uvms.task_acceleration(uvms.task_terms(nom, qi, nui), ti)
-
-    dm = np.asarray(jax.jit(jax.vmap(mismatch))(*map(jnp.asarray, flat))).reshape(shape)
+    flat = [jnp.asarray(a.reshape(-1, 6)) for a in (q, nu, tau)]
+    dm = np.asarray(_model_mismatch(true, nom, *flat)).reshape(shape)
     dims = [dd for dd in ds["d"].dims if dd != "time" and not dd.endswith("_component")]
     out = ds.copy()
     out["d_lumped"] = xr.DataArray(

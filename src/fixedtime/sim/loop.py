@@ -275,8 +275,10 @@ def _simulate(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
     state0 = initial_state(loop, x0, cfg.t0)
     log0 = _log(loop, jnp.asarray(cfg.t0, dtype=float), state0)
 
-    def inner(carry, k):
-        state, alive, code, t_stop = carry
+    # the step counter k rides in the carry: scanning over an index array (xs) made XLA
+    # slice it every step, which cost up to 2x the step itself (bench_peers --profile)
+    def inner(carry, _):
+        state, alive, code, t_stop, k = carry
         t, t1 = _grid_time(cfg, k), _grid_time(cfg, k + 1)
         new = step_fn(loop, cfg, t, t1, state)
         flags = loop.plant.violations(t1, new[0])
@@ -287,19 +289,19 @@ def _simulate(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
         t_stop = jnp.where(alive & ok, t1, t_stop)
         keep = alive & ok
         state = jax.tree_util.tree_map(lambda a, b: jnp.where(keep, a, b), new, state)
-        return (state, keep, code, t_stop), None
+        return (state, keep, code, t_stop, k + 1), None
 
-    def outer(carry, i):
-        ks = i * cfg.steps_per_output + jnp.arange(cfg.steps_per_output)
-        carry, _ = jax.lax.scan(inner, carry, ks)
-        state, alive, _, _ = carry
-        t_out = _grid_time(cfg, (i + 1) * cfg.steps_per_output)
-        sig = _log(loop, t_out, state)
+    def outer(carry, _):
+        carry, _ = jax.lax.scan(inner, carry, None, length=cfg.steps_per_output)
+        state, alive, _, _, k = carry
+        sig = _log(loop, _grid_time(cfg, k), state)
         sig = jax.tree_util.tree_map(lambda a: jnp.where(alive, a, jnp.nan), sig)
         return carry, sig
 
-    carry0 = (state0, jnp.asarray(True), jnp.asarray(0), jnp.asarray(cfg.t0, dtype=float))
-    (state, _, code, t_stop), logs = jax.lax.scan(outer, carry0, jnp.arange(cfg.n_outputs - 1))
+    t0 = jnp.asarray(cfg.t0, dtype=float)
+    carry0 = (state0, jnp.asarray(True), jnp.asarray(0), t0, jnp.asarray(0))
+    carry, logs = jax.lax.scan(outer, carry0, None, length=cfg.n_outputs - 1)
+    state, _, code, t_stop, _ = carry
     signals = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), log0, logs)
     return SimOutput(cfg.times(), signals, code, t_stop, state)
 
