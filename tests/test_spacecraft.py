@@ -287,6 +287,13 @@ def test_followers_at_their_desired_configuration_have_zero_error() -> None:
     R_rel = np.asarray(plant.params.offsets) + np.stack([chi1[:3, 3]] + [np.zeros(3)] * 3)
     y = _measure(plant, plant.initial_state(C_rel, R_rel))
     np.testing.assert_allclose(y.eta[0], eta_true, atol=1e-9)
+    # the violation check's quaternion angle is |Phi_i| of the log map (eq. 16-19)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        Cs = np.stack([np.asarray(se3.exp_so3(v)) for v in rng.normal(size=(4, 3))])
+        x = plant.initial_state(Cs, np.asarray(plant.params.offsets))
+        theta = np.linalg.norm(np.asarray(_measure(plant, x).eta[:, :3]), axis=-1)
+        np.testing.assert_allclose(plant.attitude_errors(x), theta, atol=1e-12)
 
 
 def test_follower_on_the_leader_orbit_stays_at_zero_error_without_control() -> None:

@@ -702,11 +702,21 @@ class Formation:
             "leader_attitude": unit(xl[3:7]),
         }
 
+    def attitude_errors(self, x: Array) -> Array:
+        """(n,) theta_i = |Phi_i| from the quaternions: with C_id = I (eq. 14) the angle of
+        C_o^T C_i, 2 atan2(|vec|, |w|) of q_o* q_i (equal to |eta_i[:3]|, tested; no SE(3)
+        log, so the per-step violation check stays cheap)."""
+        xl, xf = self.split(x)
+        qo = xl[3:7] / jnp.linalg.norm(xl[3:7])
+        qi = xf[:, 3:7] / jnp.linalg.norm(xf[:, 3:7], axis=-1, keepdims=True)
+        w = qo[0] * qi[:, 0] + qi[:, 1:] @ qo[1:]
+        vec = qo[0] * qi[:, 1:] - qi[:, :1] * qo[1:] - jnp.cross(qo[1:], qi[:, 1:])
+        return 2.0 * jnp.arctan2(jnp.linalg.norm(vec, axis=-1), jnp.abs(w))
+
     def violations(self, t: Array, x: Array) -> Array:
-        y = self.measure(t, x, None)
         xl, xf = self.split(x)
         radii = jnp.linalg.norm(jnp.concatenate([xl[None, :3], xf[:, :3]]), axis=-1)
-        theta = jnp.linalg.norm(y.eta[:, :3], axis=-1)
+        theta = self.attitude_errors(x)
         return jnp.stack([jnp.any(theta >= self.theta_limit), jnp.any(radii < self.gravity.r_e)])
 
     def initial_state(
