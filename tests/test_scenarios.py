@@ -19,7 +19,19 @@ CASES = [
 SHORT = {"t_final": 0.2, "output_dt": 0.01}
 
 
-@pytest.mark.parametrize(("scenario_id", "controller"), CASES)
+def _contract_cases() -> list:
+    """Every case; by default each scenario with its default controller and each controller
+    once (its first scenario), the rest in the slow run (each case compiles a loop)."""
+    seen: set[str] = set()
+    out = []
+    for sid, name in CASES:
+        default = name == SCENARIOS[sid].default_controller or name not in seen
+        seen.add(name)
+        out.append(pytest.param(sid, name, marks=() if default else pytest.mark.slow))
+    return out
+
+
+@pytest.mark.parametrize(("scenario_id", "controller"), _contract_cases())
 def test_runs_logs_and_is_deterministic(scenario_id, controller):
     _, _, _, exp = prepare(scenario_id, controller, SHORT)
     a = simulate_experiment(exp)
