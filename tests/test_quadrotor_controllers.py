@@ -328,6 +328,7 @@ class EulerOfRate:
         return self.inner.derivative(t, z, y, ref, u_applied)
 
 
+@pytest.mark.slow  # two compiles (~28 s cold); CI runs the slow suite
 def test_discrete_update_equals_the_euler_of_its_rate_to_rounding():
     """The implicit steps through ``update(t, z, y, ref, u) -> z+`` give the trajectory of
     the former rate encoding (z+ - z) / Ts multiplied back by Ts, to rounding."""

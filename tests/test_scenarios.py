@@ -19,19 +19,31 @@ CASES = [
 SHORT = {"t_final": 0.2, "output_dt": 0.01}
 
 
-def _contract_cases() -> list:
-    """Every case; by default each scenario with its default controller and each controller
-    once (its first scenario), the rest in the slow run (each case compiles a loop)."""
+def _default_case(sid: str, name: str, seen: set[str], papers: set[str]) -> bool:
+    """By default: each controller once (its first scenario) and each paper's first
+    scenario with its default controller, never the batched Monte Carlo / ablation
+    variants (their samplers are tested per paper); the rest run in the slow suite."""
+    sc = SCENARIOS[sid]
+    if "montecarlo" in sid or "ablation" in sid:
+        return False
+    first_paper = sc.paper not in papers and name == sc.default_controller
+    return name not in seen or first_paper
+
+
+def _split(cases: list) -> list:
     seen: set[str] = set()
+    papers: set[str] = set()
     out = []
-    for sid, name in CASES:
-        default = name == SCENARIOS[sid].default_controller or name not in seen
-        seen.add(name)
+    for sid, name in cases:
+        default = _default_case(sid, name, seen, papers)
+        if default:
+            seen.add(name)
+            papers.add(SCENARIOS[sid].paper)
         out.append(pytest.param(sid, name, marks=() if default else pytest.mark.slow))
     return out
 
 
-@pytest.mark.parametrize(("scenario_id", "controller"), _contract_cases())
+@pytest.mark.parametrize(("scenario_id", "controller"), _split(CASES))
 def test_runs_logs_and_is_deterministic(scenario_id, controller):
     _, _, _, exp = prepare(scenario_id, controller, SHORT)
     a = simulate_experiment(exp)
@@ -64,7 +76,7 @@ SHARED = [  # the controllers that evaluate output and derivative together
 ]
 
 
-@pytest.mark.parametrize(("scenario_id", "controller"), SHARED)
+@pytest.mark.parametrize(("scenario_id", "controller"), _split(SHARED))
 def test_output_and_rate_equals_output_and_derivative(scenario_id, controller):
     """A controller's optional shared evaluation gives exactly what the two calls give."""
     import jax

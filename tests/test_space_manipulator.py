@@ -218,6 +218,7 @@ def test_fast_path_equals_autodiff_reference():
     np.testing.assert_allclose(sm.bias_torque_autodiff(P, qs[0], qds[0]), b_ref[0], atol=1e-13)
 
 
+@pytest.mark.slow  # moved from the default run: it kept that run near 15 min
 def test_plant_method_selects_the_path():
     rng = np.random.default_rng(6)
     x = sm.initial_state(rng.uniform(-np.pi, np.pi, 7), rng.normal(size=7), R_B0, QUAT0)

@@ -57,6 +57,7 @@ def test_model_is_nine_tenths_of_the_true_masses():
     np.testing.assert_allclose(true, (100, 4.25, 7, 7, 4.25, 4.25, 4.25, 4.25))
 
 
+@pytest.mark.slow  # moved from the default run: it kept that run near 15 min
 def test_short_tables_run_ftsmc():
     _, _, v, exp = prepare("space-manipulator/tables4-6", "ftsmc", {"t_final": 0.2})
     ds = simulate_experiment(exp)

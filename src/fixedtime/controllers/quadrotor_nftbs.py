@@ -517,7 +517,9 @@ class QuadrotorNFTBS:
         """Eq. 11, 15, 18, 19, 23, 26. Uses the commanded (nominally saturated) inputs, never
         ``u_applied``: the controller does not know E (the failure is in Delta). With a
         sample time this is (z+ - z) / Ts of :meth:`update`."""
-        k = self._law(z, y, ref)
+        return self._derivative(self._law(z, y, ref), z, y)
+
+    def _derivative(self, k: dict, z: NFTBSState, y: QuadrotorMeasurement) -> NFTBSState:
         if self.sample_time is None:
             return self._rate(k, z, y)
         ts = self.sample_time
@@ -526,10 +528,10 @@ class QuadrotorNFTBS:
     def output_and_rate(
         self, t: Array, z: NFTBSState, y: QuadrotorMeasurement, ref: QuadrotorReference
     ) -> tuple[Array, dict[str, Array], Any]:
-        """output and derivative from one evaluation of the law (continuous time)."""
+        """output and derivative from one evaluation of the law."""
         k = self._law(z, y, ref)
         u, signals = self._output(k, z)
-        return u, signals, lambda u_applied: self._rate(k, z, y)
+        return u, signals, lambda u_applied: self._derivative(k, z, y)
 
     def update(
         self,
