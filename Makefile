@@ -27,8 +27,11 @@ lint: setup
 test: lint
 	$(BIN)/python -m pytest
 
+# two processes: one long process compiling ~100 programs segfaulted inside XLA (each part
+# passes alone); the contract cases of test_scenarios.py run in their own
 test-slow: setup
-	$(BIN)/python -m pytest -m slow; rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ]
+	$(BIN)/python -m pytest -m slow --ignore=tests/test_scenarios.py; rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ]
+	$(BIN)/python -m pytest -m slow tests/test_scenarios.py; rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ]
 
 ## the bench extra: the peers of benchmarks/bench_peers.py (python-control, numba, OpenSMC)
 $(BENCH_STAMP): $(STAMP)
