@@ -39,20 +39,29 @@ def solve_spd_cholesky(A: Array, b: Array) -> Array:
     n = A.shape[-1]
     if n > _UNROLL_MAX:
         return jnp.linalg.solve(A, b[..., None])[..., 0]
+    rows = [[A[..., i, j] for j in range(n)] for i in range(n)]
+    return jnp.stack(cholesky_solve(rows, [b[..., i] for i in range(n)]), axis=-1)
+
+
+def cholesky_solve(A: list, b: list) -> list:
+    """x of A x = b for SPD A given as nested lists of scalars (or same-shape arrays),
+    A[i][j], by an unrolled Cholesky: every operation element-wise, so under ``vmap``
+    each is one vector over the trials (plants/uvms_planar.py's hot path)."""
+    n = len(b)
     L = [[None] * n for _ in range(n)]
     for j in range(n):
-        s = A[..., j, j]
+        s = A[j][j]
         for k in range(j):
             s = s - L[j][k] * L[j][k]
         L[j][j] = jnp.sqrt(s)
         for i in range(j + 1, n):
-            s = A[..., i, j]
+            s = A[i][j]
             for k in range(j):
                 s = s - L[i][k] * L[j][k]
             L[i][j] = s / L[j][j]
     y = [None] * n
     for i in range(n):
-        s = b[..., i]
+        s = b[i]
         for k in range(i):
             s = s - L[i][k] * y[k]
         y[i] = s / L[i][i]
@@ -62,7 +71,7 @@ def solve_spd_cholesky(A: Array, b: Array) -> Array:
         for k in range(i + 1, n):
             s = s - L[k][i] * x[k]
         x[i] = s / L[i][i]
-    return jnp.stack(x, axis=-1)
+    return x
 
 
 def solve2(A: Array, b: Array) -> Array:

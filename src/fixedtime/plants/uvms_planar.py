@@ -29,6 +29,8 @@ from typing import Any, NamedTuple
 import jax.numpy as jnp
 from jax import Array
 
+from fixedtime.core.linalg import cholesky_solve
+
 Scalars = list[Any]
 PLANAR = (0, 1, 3, 4, 5)  # u, v, r, theta1', theta2' in nu
 
@@ -211,31 +213,7 @@ def bias(p: Any, kin: Kin, q: Array, nu: Array) -> list:
 
 def solve(M: list[list[Any]], heave: Any, f: Any) -> list:
     """M^-1 f (6 scalars): unrolled Cholesky of the 5 x 5 planar block, heave by division."""
-    n = 5
-    L = [[None] * n for _ in range(n)]
-    for j in range(n):
-        s = M[j][j]
-        for k in range(j):
-            s = s - L[j][k] * L[j][k]
-        L[j][j] = jnp.sqrt(s)
-        for i in range(j + 1, n):
-            s = M[i][j]
-            for k in range(j):
-                s = s - L[i][k] * L[j][k]
-            L[i][j] = s / L[j][j]
-    b = _planar(f)
-    y = [None] * n
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s = s - L[i][k] * y[k]
-        y[i] = s / L[i][i]
-    x = [None] * n
-    for i in reversed(range(n)):
-        s = y[i]
-        for k in range(i + 1, n):
-            s = s - L[k][i] * x[k]
-        x[i] = s / L[i][i]
+    x = cholesky_solve(M, _planar(f))
     return [x[0], x[1], f[2] / heave, x[2], x[3], x[4]]
 
 
