@@ -19,6 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax import Array
 
+from fixedtime.core.fusion import computed_once
 from fixedtime.core.pytree import pytree_dataclass, replace
 from fixedtime.core.validate import length, nonnegative, require
 from fixedtime.plants.uvms import UvmsParams
@@ -45,7 +46,7 @@ class UvmsDisturbance:
         a, w, ph = (
             jnp.asarray(v, dtype=float) for v in (self.amplitude, self.frequency, self.phase)
         )
-        return a * jnp.sin(w * t + ph)
+        return a * computed_once(jnp.sin(w * t + ph))[0]
 
 
 SCALE_LOW, SCALE_HIGH = 0.8, 1.2  # issue 10: true plant coefficients x U(0.8, 1.2)

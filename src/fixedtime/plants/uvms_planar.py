@@ -29,6 +29,7 @@ from typing import Any, NamedTuple
 import jax.numpy as jnp
 from jax import Array
 
+from fixedtime.core.fusion import computed_once
 from fixedtime.core.linalg import cholesky_solve
 
 Scalars = list[Any]
@@ -90,12 +91,15 @@ def kinematics(p: Any, q: Array, nu: Array) -> Kin:
     a1, a2 = _f(p.link_com[0]), _f(p.link_com[1])
     m = (_f(p.mount[0]), _f(p.mount[1]))
     th1, th12 = q[4], q[4] + q[5]
-    cs, sn = (jnp.cos(th1), jnp.cos(th12)), (jnp.sin(th1), jnp.sin(th12))
+    c1, c12, s1, s12, cpsi, spsi = computed_once(
+        jnp.cos(th1), jnp.cos(th12), jnp.sin(th1), jnp.sin(th12), jnp.cos(q[3]), jnp.sin(q[3])
+    )
+    cs, sn = (c1, c12), (s1, s12)
     phid = (nu[4], nu[4] + nu[5])
-    c1 = _point(m, ((a1, 0),), cs, sn, phid)
-    c2 = _point(m, ((l1, 0), (a2, 1)), cs, sn, phid)
+    pc1 = _point(m, ((a1, 0),), cs, sn, phid)
+    pc2 = _point(m, ((l1, 0), (a2, 1)), cs, sn, phid)
     ee = _point(m, ((l1, 0), (l2, 1)), cs, sn, phid)
-    return Kin(jnp.cos(q[3]), jnp.sin(q[3]), (c1, c2), ee, _f(p.mount[2]))
+    return Kin(cpsi, spsi, (pc1, pc2), ee, _f(p.mount[2]))
 
 
 def _columns(pt: Point) -> tuple:

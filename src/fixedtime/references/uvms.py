@@ -14,6 +14,7 @@ from typing import NamedTuple
 import jax.numpy as jnp
 from jax import Array
 
+from fixedtime.core.fusion import computed_once
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import length
 
@@ -48,11 +49,11 @@ class HelixReference:
             jnp.asarray(x, dtype=float)
             for x in (self.offset, self.rate, self.amplitude, self.frequency, self.phase)
         )
-        arg = w * t + ph
+        sin, cos = computed_once(jnp.sin(w * t + ph), jnp.cos(w * t + ph))
         return TaskReference(
-            eta=c + v * t + a * jnp.sin(arg),
-            eta_dot=v + a * w * jnp.cos(arg),
-            eta_ddot=-a * w**2 * jnp.sin(arg),
+            eta=c + v * t + a * sin,
+            eta_dot=v + a * w * cos,
+            eta_ddot=-a * w**2 * sin,
         )
 
     def init(self, t0: Array, y0: object) -> tuple:
