@@ -264,10 +264,20 @@ def derived_trials(
     by trial, each with its own resolved values (sampled plant parameters differ)."""
     if scenario.derive is None:
         return ds
+    if len(values) == 1:
+        return scenario.derive(ds, values[0])
+    # each trial sees only itself; what its hook adds is stacked along ``trial`` with NumPy
+    # (an xarray concat of whole per-trial datasets would copy every logged signal again)
     parts = [scenario.derive(ds.isel(trial=[j]), v) for j, v in enumerate(values)]
-    if len(parts) == 1:
-        return parts[0]
-    return xr.concat(parts, dim="trial", data_vars="minimal", coords="minimal", compat="override")
+    out = ds.copy()
+    for name, first in parts[0].data_vars.items():
+        if name in ds.data_vars:
+            continue
+        axis = first.dims.index("trial")
+        data = np.concatenate([p[name].values for p in parts], axis=axis)
+        coords = {c: first.coords[c] for c in first.coords if "trial" not in first.coords[c].dims}
+        out[name] = xr.DataArray(data, dims=first.dims, coords=coords, attrs=first.attrs)
+    return out
 
 
 # ----------------------------------------------------------------------------- metrics

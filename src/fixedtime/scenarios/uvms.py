@@ -439,6 +439,10 @@ def _context(v: Mapping[str, Any]) -> dict[str, Any]:
     return {"model": nominal_params(v)}
 
 
+# compiled once per process: op-by-op it cost ~17 ms of every Monte Carlo trial's setup
+_initial_state = jax.jit(uvms.initial_state)
+
+
 def _build(v: Mapping[str, Any], controller: Any, name: str) -> Experiment:
     true = true_params(v)
     loop = ClosedLoop(
@@ -451,7 +455,7 @@ def _build(v: Mapping[str, Any], controller: Any, name: str) -> Experiment:
     )
     ks = cases(v)
     x0s = [
-        np.asarray(uvms.initial_state(true, *map(jnp.asarray, initial_task_state(v, k))), float)
+        np.asarray(_initial_state(true, *map(jnp.asarray, initial_task_state(v, k))), float)
         for k in ks
     ]
     cfg = sim_config(v, mode=v["mode"])
