@@ -21,6 +21,7 @@ import math
 import jax.numpy as jnp
 from jax import Array
 
+from fixedtime.core.fusion import computed_once
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import length, positive, require
 
@@ -97,7 +98,8 @@ class SpaceDisturbance:
     def __call__(self, t: Array) -> Array:
         v = lambda x: jnp.asarray(x, dtype=float)  # noqa: E731
         d = v(self.amplitude) * jnp.sin(v(self.frequency) * t + v(self.phase))
-        return self.gain * (d + v(self.offset) + v(self.phi_weight) * self.phi(t))
+        d = self.gain * (d + v(self.offset) + v(self.phi_weight) * self.phi(t))
+        return computed_once(d)[0]
 
 
 def sec4_disturbance(dt: float = 1e-3, limit: float = math.pi) -> SpaceDisturbance:

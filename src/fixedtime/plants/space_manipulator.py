@@ -51,6 +51,7 @@ import numpy as np
 from jax import Array
 
 from fixedtime.core.blocks import SignalInfo
+from fixedtime.core.fusion import computed_once
 from fixedtime.core.linalg import solve_spd
 from fixedtime.core.pytree import pytree_dataclass, replace, static_field
 from fixedtime.core.validate import length, positive, require
@@ -219,7 +220,7 @@ def _chain(p: SpaceManipulatorParams, q: Array) -> tuple[Array, Array, Array, Ar
     axes = jnp.asarray(p.axes, dtype=jnp.float64)
     # exp(q_i [axis_i]x) by Rodrigues' formula, all joints at once
     K = _skew(axes)
-    s, c = jnp.sin(q)[:, None, None], jnp.cos(q)[:, None, None]
+    s, c = (v[:, None, None] for v in computed_once(jnp.sin(q), jnp.cos(q)))
     E = jnp.eye(3) + s * K + (1.0 - c) * (axes[:, :, None] * axes[:, None, :] - jnp.eye(3))
     Rs = [E[0]]
     for i in range(1, N_JOINTS):

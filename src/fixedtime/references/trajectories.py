@@ -9,6 +9,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 from jax import Array
 
+from fixedtime.core.fusion import computed_once
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import length, nonnegative, require
 from fixedtime.references.joint import JointReference
@@ -88,7 +89,7 @@ class SinusoidalJointReference:
         """q_d, q_d', q_d'' at time t (exact derivatives)."""
         w, amp = _vec(self.frequency), _vec(self.amplitude)
         arg = w * t + _vec(self.phase)
-        s, c = jnp.sin(arg), jnp.cos(arg)
+        s, c = computed_once(jnp.sin(arg), jnp.cos(arg))
         return JointReference(_vec(self.offset) + amp * s, amp * w * c, -amp * w**2 * s)
 
     def init(self, t0: Array, y0: object) -> tuple:
