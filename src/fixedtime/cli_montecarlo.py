@@ -18,7 +18,7 @@ from typing import Annotated
 import typer
 
 from fixedtime.core.validate import ParameterError
-from fixedtime.settings import SettingError, parse_assignments
+from fixedtime.settings import DEFAULT_BATCH, DEFAULT_CHUNK, SettingError, parse_assignments
 
 ChunkOpt = Annotated[int, typer.Option(help="Trials per Dask task (and Zarr chunk).", min=1)]
 BatchOpt = Annotated[int, typer.Option(help="vmap width (part of the results' identity).", min=1)]
@@ -76,8 +76,8 @@ def montecarlo(
     ] = None,
     controller: Annotated[str | None, typer.Option(help="Controller name.")] = None,
     seed: Annotated[int, typer.Option(help="Root seed; trial i uses child i.")] = 0,
-    chunk: ChunkOpt = 64,
-    batch: BatchOpt = 16,
+    chunk: ChunkOpt = DEFAULT_CHUNK,
+    batch: BatchOpt = DEFAULT_BATCH,
     workers: WorkersOpt = None,
     scheduler: SchedulerOpt = None,
     set_: SetOpt = None,
@@ -182,8 +182,8 @@ def sweep(
         typer.Option("--grid", help="KEY=[v1, v2, ...] (JSON list); repeat for a product grid."),
     ],
     controller: Annotated[str | None, typer.Option(help="Controller name.")] = None,
-    chunk: ChunkOpt = 64,
-    batch: BatchOpt = 16,
+    chunk: ChunkOpt = DEFAULT_CHUNK,
+    batch: BatchOpt = DEFAULT_BATCH,
     workers: WorkersOpt = None,
     scheduler: SchedulerOpt = None,
     set_: SetOpt = None,

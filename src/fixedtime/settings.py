@@ -12,6 +12,12 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+# Batch runs (Monte Carlo, sweeps): trials per Dask task and Zarr chunk, and the vmap width.
+# 64 lanes cost 0.55-0.8x of 16 a trial for the arm, quadrotor, UVMS and formation loops
+# (docs/benchmarks.md); widths >= 4 give bit-identical trials, a width of 1 does not.
+DEFAULT_CHUNK = 64
+DEFAULT_BATCH = 64
+
 
 class SettingError(ValueError):
     """A ``KEY=VALUE`` assignment that cannot be read or names an unknown key."""

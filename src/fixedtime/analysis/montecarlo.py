@@ -50,13 +50,12 @@ from fixedtime.scenarios.registry import (
     prepare,
     resolve,
 )
-from fixedtime.settings import SettingError
+from fixedtime.settings import DEFAULT_BATCH, DEFAULT_CHUNK, SettingError
 from fixedtime.sim.loop import ClosedLoop, SimConfig, SimOutput, output_shapes, simulate_batch
 from fixedtime.sim.results import save_netcdf, to_dataset, to_jsonable
 
 FORMAT = "fixedtime-montecarlo/1"
-BATCH = 16  # vmap width: every trial is computed in a batch of exactly this many lanes
-DEFAULT_CHUNK = 64
+BATCH = DEFAULT_BATCH  # vmap width: every trial is computed in a batch of this many lanes
 ERRORED = "errored"
 STORE, MANIFEST = "trials.zarr", "manifest.json"
 
@@ -111,14 +110,19 @@ class ChunkTask:
     stop: int
     config: SimConfig  # every trial must have exactly this time grid
     plugins: tuple[str, ...] = ()
+    # DIR when the worker shares the driver's files (this process, a LocalCluster): the
+    # worker then writes and fsyncs its chunk itself and returns only the exit statuses
+    out_dir: str | None = None
 
 
 @dataclass(frozen=True)
 class ChunkResult:
     index: int
-    dataset: xr.Dataset  # dims trial (global indices), time, components
+    dataset: xr.Dataset  # dims trial (global indices), time, components; statuses alone
     metrics: pd.DataFrame  # wide, one row per trial
     wall_time_s: float
+    written: bool = False  # the chunk's arrays and metrics are on disk already
+    stages: Mapping[str, float] = field(default_factory=dict)  # wall s: prepare, simulate, ...
 
 
 @dataclass(frozen=True)
@@ -258,17 +262,31 @@ def trials_dataset(
 
 
 def derived_trials(
-    scenario: Scenario, ds: xr.Dataset, values: Sequence[Mapping[str, Any]]
+    scenario: Scenario,
+    ds: xr.Dataset,
+    values: Sequence[Mapping[str, Any]],
+    batch: int = BATCH,
 ) -> xr.Dataset:
-    """The scenario's ``derive`` hook (truth beside estimates, named inputs) applied trial
-    by trial, each with its own resolved values (sampled plant parameters differ)."""
+    """The scenario's ``derive`` hook (truth beside estimates, named inputs), each trial with
+    its own resolved values (sampled plant parameters differ): through ``derive_trials`` in
+    groups of exactly ``batch`` trials (the last padded with copies of its last trial, as
+    :func:`simulate_lanes` does), else trial by trial."""
     if scenario.derive is None:
         return ds
-    if len(values) == 1:
+    if scenario.derive_trials is not None:
+        parts = []
+        for a in range(0, len(values), batch):
+            vals, n = list(values[a : a + batch]), len(values[a : a + batch])
+            pad = [a + n - 1] * (batch - n)  # a view without padding, a copy with
+            sub = ds.isel(trial=list(range(a, a + n)) + pad if pad else slice(a, a + n))
+            derived = scenario.derive_trials(sub, vals + [vals[-1]] * (batch - n))
+            parts.append(derived.isel(trial=slice(0, n)))
+    elif len(values) == 1:
         return scenario.derive(ds, values[0])
-    # each trial sees only itself; what its hook adds is stacked along ``trial`` with NumPy
-    # (an xarray concat of whole per-trial datasets would copy every logged signal again)
-    parts = [scenario.derive(ds.isel(trial=[j]), v) for j, v in enumerate(values)]
+    else:
+        parts = [scenario.derive(ds.isel(trial=[j]), v) for j, v in enumerate(values)]
+    # what the hook adds is stacked along ``trial`` with NumPy (an xarray concat of whole
+    # per-trial datasets would copy every logged signal again)
     out = ds.copy()
     for name, first in parts[0].data_vars.items():
         if name in ds.data_vars:
@@ -283,15 +301,19 @@ def derived_trials(
 # ----------------------------------------------------------------------------- metrics
 
 
-def _column(row: pd.Series) -> str:
-    parts = [str(row["metric"]), str(row["signal"])]
-    if row.get("component") is not None and not pd.isna(row.get("component")):
-        parts.append(str(row["component"]))
-    if row.get("window", "all") not in ("all", None):
-        parts.append(str(row["window"]))
-    unit = row.get("unit")
-    name = "_".join(parts)
-    return f"{name} [{unit}]" if unit is not None and not pd.isna(unit) else name
+def _columns(tidy: pd.DataFrame) -> pd.Series:
+    """``metric_signal[_component][_window] [unit]`` per row (vectorized)."""
+    name = tidy["metric"].astype(str) + "_" + tidy["signal"].astype(str)
+    if "component" in tidy:
+        comp = tidy["component"]
+        name = name.where(comp.isna(), name + "_" + comp.astype(str))
+    if "window" in tidy:
+        win = tidy["window"]
+        name = name.where(win.isna() | win.isin(["all"]), name + "_" + win.astype(str))
+    if "unit" in tidy:
+        unit = tidy["unit"]
+        name = name.where(unit.isna(), name + " [" + unit.astype(str) + "]")
+    return name
 
 
 def wide_metrics(tidy: pd.DataFrame) -> pd.DataFrame:
@@ -300,7 +322,7 @@ def wide_metrics(tidy: pd.DataFrame) -> pd.DataFrame:
     metric window) gives the trial column alone."""
     if tidy.empty:
         return pd.DataFrame({"trial": pd.Series(dtype=np.int64)})
-    tidy = tidy.assign(column=tidy.apply(_column, axis=1))
+    tidy = tidy.assign(column=_columns(tidy))
     order = list(pd.unique(tidy["column"]))
     wide = tidy.pivot(index="trial", columns="column", values="value")[order]
     wide.columns.name = None
@@ -395,8 +417,14 @@ def pin_local_workers(client: Any) -> None:
 
 
 def run_chunk(task: ChunkTask) -> ChunkResult:
-    """Prepare, simulate and measure trials ``task.start .. task.stop - 1`` (a Dask task)."""
+    """Prepare, simulate and measure trials ``task.start .. task.stop - 1`` (a Dask task);
+    the wall time of each stage goes to the manifest (``stages_s``)."""
     t0 = time.perf_counter()
+    stages: dict[str, float] = {}
+
+    def lap(name: str) -> None:
+        stages[name] = round(time.perf_counter() - t0 - sum(stages.values()), 3)
+
     _load_plugins(task.plugins)
     a = task.args
     exps, samples, values_all = [], [], []
@@ -408,11 +436,22 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
         exps.append(exp)
         samples.append(sample)
         values_all.append(values)
+    lap("prepare")
     trials = list(range(task.start, task.stop))
-    ds = derived_trials(scenario, trials_dataset(exps, samples, trials, a.batch), values_all)
+    ds = trials_dataset(exps, samples, trials, a.batch)
+    lap("simulate")
+    ds = derived_trials(scenario, ds, values_all, a.batch)
+    lap("derive")
     nominal = resolve(scenario, a.controller, a.overrides)
     metrics = chunk_metrics(scenario, ds, nominal)
-    return ChunkResult(task.index, ds, metrics, time.perf_counter() - t0)
+    lap("metrics")
+    if task.out_dir is None:
+        return ChunkResult(task.index, ds, metrics, time.perf_counter() - t0, stages=stages)
+    write_chunk_files(Path(task.out_dir), ds, metrics, a, task.index)
+    lap("write")
+    statuses = ds[["exit_status", "stop_time"]]
+    wall = time.perf_counter() - t0
+    return ChunkResult(task.index, statuses, metrics, wall, written=True, stages=stages)
 
 
 # ----------------------------------------------------------------------------- durable files
@@ -462,7 +501,7 @@ def _template(exp: Experiment, scenario: Scenario, values: Mapping[str, Any]) ->
     out = zeros._replace(time=np.asarray(exp.config.times()))
     ds = to_dataset(out, exp.loop, exp.config, None, batched=True)
     ds["sample"] = ("trial", np.array(["{}"], object))
-    return _drop_parameters(derived_trials(scenario, ds, [values]))
+    return _drop_parameters(derived_trials(scenario, ds, [values], 1))
 
 
 def _objects(var: xr.Variable) -> xr.Variable:
@@ -484,7 +523,9 @@ def create_store(path: Path, template: xr.Dataset, args: MonteCarloArgs, attrs: 
         else:
             arr = da.full(shape, np.nan, dtype=float, chunks=chunks)
             encoding_chunks = chunks
-        data[name] = xr.Variable(var.dims, arr, var.attrs, {"chunks": encoding_chunks})
+        # uncompressed: zstd saved ~20 % of the float64 logs for twice the write time
+        encoding = {"chunks": encoding_chunks, "compressors": None}
+        data[name] = xr.Variable(var.dims, arr, var.attrs, encoding)
     coords = {c: _objects(template[c].variable) for c in template.coords if c != "trial"}
     ds = xr.Dataset(data, coords=coords).assign_coords(trial=np.arange(n, dtype=np.int64))
     ds.attrs.update({**template.attrs, **attrs})
@@ -501,6 +542,14 @@ def write_chunk(path: Path, ds: xr.Dataset, args: MonteCarloArgs, index: int) ->
     ds.attrs = {}
     ds.to_zarr(path, region={"trial": slice(start, stop)}, mode="r+", consolidated=False)
     _fsync_chunk_files(path, index)
+
+
+def write_chunk_files(
+    out_dir: Path, ds: xr.Dataset, metrics: pd.DataFrame, args: MonteCarloArgs, index: int
+) -> None:
+    """Chunk ``index``'s arrays into the store and its metrics CSV, both fsynced."""
+    write_chunk(out_dir / STORE, ds, args, index)
+    write_atomic(out_dir / "metrics.d" / f"chunk-{index:06d}.csv", metrics.to_csv(index=False))
 
 
 def open_trials(out_dir: str | Path) -> xr.Dataset:
@@ -629,6 +678,25 @@ def _sigint_ignored() -> Iterator[None]:
         signal.signal(signal.SIGINT, previous)
 
 
+# A LocalCluster worker runs on one core (pin_local_workers): the worker's statistical
+# profiler and frequent monitors preempt the simulation there (measured, UVMS at 64 lanes:
+# 2.44 -> 2.09-2.17 us a trial-step without them)
+_QUIET_WORKER = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
+def _worker_env() -> dict[str, str]:
+    """One XLA device a worker (its batch is one program on its core) and no intra-op
+    threads: on a pinned core XLA's Eigen pool only time-slices with itself (measured:
+    2.8-3.0 -> 2.4 us a trial-step)."""
+    flags = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+    user = os.environ.get("XLA_FLAGS", "")
+    return {"FIXEDTIME_HOST_DEVICES": "1", "XLA_FLAGS": f"{user} {flags}".strip()}
+
+
 @contextlib.contextmanager
 def _executor(workers: int, scheduler: str | None) -> Iterator[Executor]:
     """Yields ``run(tasks)`` iterating (task, result, exception) as tasks finish:
@@ -647,17 +715,19 @@ def _executor(workers: int, scheduler: str | None) -> Iterator[Executor]:
 
     import logging
 
+    import dask
     from distributed import Client, LocalCluster, as_completed
 
     cluster = None
     if scheduler is None:
         # the worker processes ignore SIGINT (they inherit the disposition): Ctrl-C on a
         # terminal reaches the whole process group, and the driver shuts them down itself
-        with _sigint_ignored():
+        with _sigint_ignored(), dask.config.set(_QUIET_WORKER):
             cluster = LocalCluster(
                 n_workers=workers,
                 threads_per_worker=1,
                 processes=True,
+                env=_worker_env(),
                 dashboard_address=":0",
                 silence_logs=logging.CRITICAL,
             )
@@ -914,7 +984,10 @@ def run_montecarlo(
     if max_chunks is not None:
         todo = todo[:max_chunks]
     abs_plugins = tuple(str(Path(p).resolve()) for p in plugins)
-    tasks = [ChunkTask(args, i, *args.bounds(i), config, abs_plugins) for i in todo]
+    # workers on this machine write their own chunks (the driver only keeps the manifest);
+    # behind a scheduler address they may not share our files, so the driver writes
+    shared = str(out.resolve()) if scheduler is None or scheduler == "synchronous" else None
+    tasks = [ChunkTask(args, i, *args.bounds(i), config, abs_plugins, shared) for i in todo]
     (out / "metrics.d").mkdir(exist_ok=True)
     try:
         if todo:
@@ -951,14 +1024,14 @@ def _run_tasks(
                 if exc is not None:
                     rec |= {"state": ERRORED, "error": _error_text(exc)}
                 else:
-                    bar.stage("writing", f"chunk {task.index}")
-                    write_chunk(out / STORE, result.dataset, args, task.index)
-                    csv = out / "metrics.d" / f"chunk-{task.index:06d}.csv"
-                    write_atomic(csv, result.metrics.to_csv(index=False))
+                    if not result.written:
+                        bar.stage("writing", f"chunk {task.index}")
+                        write_chunk_files(out, result.dataset, result.metrics, args, task.index)
                     rec |= {
                         "state": "done",
                         "diverged": _diverged(result.dataset),
                         "wall_time_s": round(result.wall_time_s, 3),
+                        "stages_s": dict(result.stages),
                     }
                 manifest["chunks"][str(task.index)] = rec
                 save_manifest(out, update_counts(manifest, args.n_trials))
@@ -1001,7 +1074,7 @@ def replay_trial(
     )
     t0 = time.perf_counter()
     ds = trials_dataset([exp], [sample], [trial], batch)
-    ds = derived_trials(scenario, ds, [values]).isel(trial=0)
+    ds = derived_trials(scenario, ds, [values], batch).isel(trial=0)
     wall = time.perf_counter() - t0
     ds.attrs.update(
         {

@@ -13,7 +13,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -90,6 +90,10 @@ class Scenario:
     # (dataset, values) -> dataset with signals derived from the log after the run (truth
     # that would be costly inside the loop, e.g. the space manipulator's f_true of eq. 10)
     derive: Callable[[Any, Mapping[str, Any]], Any] | None = None
+    # optional, for Monte Carlo chunks: (dataset with a leading ``trial`` dim, one values per
+    # trial) -> what ``derive`` adds to each trial, in one pass; called on groups of exactly
+    # the batch width (padded), so a trial's derived signals do not depend on its neighbours
+    derive_trials: Callable[[Any, Sequence[Mapping[str, Any]]], Any] | None = None
     # the claims distribution around the paper's setting: (values, rng) -> overrides (initial
     # states; disturbance phases and model errors where sampled). A report states for each
     # comparative claim the fraction of these trials for which it holds; same time-grid rule

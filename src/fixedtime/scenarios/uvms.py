@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import jax
@@ -472,12 +472,10 @@ def _time_last(da: xr.DataArray) -> np.ndarray:
     return np.asarray(da.transpose(*dims, "time", *comp).values, float)
 
 
-@jax.jit
-def _model_mismatch(
+def _mismatch_rows(
     true: uvms.UvmsParams, nom: uvms.UvmsParams, q: jax.Array, nu: jax.Array, tau: jax.Array
 ) -> jax.Array:
-    """(F + G tau) - (F_hat + G_hat tau) along samples (rows): compiled once per shape, the
-    parameters are arguments (a Monte Carlo chunk derives every trial through it)."""
+    """(F + G tau) - (F_hat + G_hat tau) along samples (rows of q, nu, tau)."""
 
     def one(qi: jax.Array, nui: jax.Array, ti: jax.Array) -> jax.Array:
         a_true = uvms.task_acceleration(uvms.task_terms(true, qi, nui), ti)
@@ -486,15 +484,13 @@ def _model_mismatch(
     return jax.vmap(one)(q, nu, tau)
 
 
-def with_lumped_disturbance(ds: xr.Dataset, v: Mapping[str, Any]) -> xr.Dataset:
-    """``d_lumped``: what the FTDO's z2 estimates, eta'' - (F_hat + G_hat tau) =
-    d + (F + G tau) - (F_hat + G_hat tau) with the true plant's and the nominal model's F,
-    G along the logged (q, nu, tau); equal to ``d`` when the model is exact."""
-    true, nom = true_params(v), nominal_params(v)
-    q, nu, tau, d = (_time_last(ds[k]) for k in ("q", "nu", "tau", "d"))
-    shape = q.shape
-    flat = [jnp.asarray(a.reshape(-1, 6)) for a in (q, nu, tau)]
-    dm = np.asarray(_model_mismatch(true, nom, *flat)).reshape(shape)
+# compiled once per shape: the parameters are arguments (one trial; a chunk of trials, each
+# with its own sampled plant, in one call)
+_model_mismatch = jax.jit(_mismatch_rows)
+_model_mismatch_trials = jax.jit(jax.vmap(_mismatch_rows))
+
+
+def _lumped(ds: xr.Dataset, d: np.ndarray, dm: np.ndarray) -> xr.Dataset:
     dims = [dd for dd in ds["d"].dims if dd != "time" and not dd.endswith("_component")]
     out = ds.copy()
     out["d_lumped"] = xr.DataArray(
@@ -507,6 +503,28 @@ def with_lumped_disturbance(ds: xr.Dataset, v: Mapping[str, Any]) -> xr.Dataset:
         },
     )
     return out
+
+
+def with_lumped_disturbance(ds: xr.Dataset, v: Mapping[str, Any]) -> xr.Dataset:
+    """``d_lumped``: what the FTDO's z2 estimates, eta'' - (F_hat + G_hat tau) =
+    d + (F + G tau) - (F_hat + G_hat tau) with the true plant's and the nominal model's F,
+    G along the logged (q, nu, tau); equal to ``d`` when the model is exact."""
+    true, nom = true_params(v), nominal_params(v)
+    q, nu, tau, d = (_time_last(ds[k]) for k in ("q", "nu", "tau", "d"))
+    flat = [jnp.asarray(a.reshape(-1, 6)) for a in (q, nu, tau)]
+    return _lumped(ds, d, np.asarray(_model_mismatch(true, nom, *flat)).reshape(q.shape))
+
+
+def with_lumped_disturbance_trials(
+    ds: xr.Dataset, values: Sequence[Mapping[str, Any]]
+) -> xr.Dataset:
+    """:func:`with_lumped_disturbance` of a chunk (leading ``trial`` dim), each trial with
+    its own true plant, in one compiled call."""
+    true = stack([true_params(v) for v in values])
+    nom = stack([nominal_params(v) for v in values])
+    q, nu, tau, d = (_time_last(ds[k]) for k in ("q", "nu", "tau", "d"))
+    rows = [jnp.asarray(a.reshape(a.shape[0], -1, 6)) for a in (q, nu, tau)]
+    return _lumped(ds, d, np.asarray(_model_mismatch_trials(true, nom, *rows)).reshape(q.shape))
 
 
 def _metrics(ds: Any, v: Mapping[str, Any]) -> Any:
@@ -569,6 +587,7 @@ _scenario = functools.partial(
     metrics=_metrics,
     sample=_sample,
     derive=with_lumped_disturbance,
+    derive_trials=with_lumped_disturbance_trials,
     spread=_spread,
 )
 ICS = register_scenario(

@@ -348,7 +348,9 @@ def simulate_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> SimOutput:
 
 def output_shapes(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
     """Shapes and dtypes of what :func:`simulate` returns, without compiling or running."""
-    return jax.eval_shape(partial(_simulate, cfg=cfg), loop, jnp.asarray(x0, dtype=float))
+    # through the jitted function: its trace is cached, so a second call (the plan, then
+    # the store's layout) costs nothing
+    return _simulate_jit.eval_shape(loop, jnp.asarray(x0, dtype=float), cfg)
 
 
 def _check_state(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> None:
