@@ -228,6 +228,38 @@ def test_non_finite_is_caught():
     assert lp.reasons()[int(out.status)] in ("non-finite state", "|x| beyond 1e3")
 
 
+@pytree_dataclass
+class NanAfter:
+    """u = 0; its state z' = 1 until t_nan, then NaN (the plant stays finite)."""
+
+    t_nan: float = 0.5005  # mid-step, after the sample at 0.5
+
+    def init(self, t0, y0, ref0):
+        return jnp.zeros(())
+
+    def output(self, t, z, y, ref):
+        return jnp.zeros(1), {"z": z}
+
+    def derivative(self, t, z, y, ref, ua):
+        return jnp.where(t >= self.t_nan, jnp.nan, 1.0)
+
+
+def test_non_finite_controller_state_caught_at_the_next_sample():
+    """The plant state is checked every step, the whole state once per logged sample: a
+    NaN only in the controller's state stops the trial at the last sample it was finite,
+    keeps the log up to there and returns that state as the final one."""
+    lp = ClosedLoop(LinearPlant(A_OSC, B_OSC), NanAfter(), NoRef(), Step(), Ideal(), err)
+    cfg = SimConfig(t_final=1.0, dt=1e-3, output_dt=0.1)
+    out = simulate(lp, np.array([0.1, 0.0]), cfg)
+    assert lp.reasons()[int(out.status)] == "non-finite state"
+    assert float(out.stop_time) == pytest.approx(0.5, abs=1e-12)
+    z = np.asarray(out.signals["z"])
+    np.testing.assert_allclose(z[:6], np.arange(6) * 0.1, atol=1e-9)  # z = t while finite
+    assert np.isnan(z[6:]).all()
+    x_end, z_end, _ = out.final_state
+    assert float(z_end) == pytest.approx(0.5, abs=1e-9) and np.isfinite(np.asarray(x_end)).all()
+
+
 def test_bad_initial_state_refused():
     with pytest.raises(ParameterError, match="x0 must have 2 components"):
         simulate(_loop(), np.zeros(3), SimConfig(1.0, 0.1))

@@ -143,7 +143,7 @@ class SimOutput(NamedTuple):
     signals: dict[str, Array]
     status: Array  # int code, see ClosedLoop.reasons()
     stop_time: Array  # time of the last good state (t_final when completed)
-    final_state: tuple  # (x, z, r) at stop_time: a checkpoint to continue from
+    final_state: tuple  # (x, z, r) at the last logged sample before any failure
 
 
 def controller_output_and_rate(
@@ -276,34 +276,44 @@ def _simulate(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
     log0 = _log(loop, jnp.asarray(cfg.t0, dtype=float), state0)
 
     # the step counter k rides in the carry: scanning over an index array (xs) made XLA
-    # slice it every step, which cost up to 2x the step itself (bench_peers --profile)
+    # slice it every step, which cost up to 2x the step itself (bench_peers --profile).
+    # Every step checks the plant state (finite, violations) and dates a failure to the
+    # step; the whole state (controller buffers too) is checked and kept once per logged
+    # sample: a per-step check and freeze of a large leaf (the formation law's ring buffer,
+    # 2.5 MB at 64 lanes) read and copied it every step, 17 % of that loop.
     def inner(carry, _):
         state, alive, code, t_stop, k = carry
         t, t1 = _grid_time(cfg, k), _grid_time(cfg, k + 1)
         new = step_fn(loop, cfg, t, t1, state)
         flags = loop.plant.violations(t1, new[0])
-        finite = _all_finite(new)
+        finite = _all_finite(new[0])
         ok = finite & ~jnp.any(flags)
         reason = jnp.where(~finite, 1, 2 + jnp.argmax(flags))
         code = jnp.where(alive & ~ok, reason, code)
         t_stop = jnp.where(alive & ok, t1, t_stop)
-        keep = alive & ok
-        state = jax.tree_util.tree_map(lambda a, b: jnp.where(keep, a, b), new, state)
-        return (state, keep, code, t_stop, k + 1), None
+        return (new, alive & ok, code, t_stop, k + 1), None
 
     def outer(carry, _):
-        carry, _ = jax.lax.scan(inner, carry, None, length=cfg.steps_per_output)
-        state, alive, _, _, k = carry
+        (state, alive, code, t_stop, k), good = carry
+        t_good = _grid_time(cfg, k)
+        state, alive, code, t_stop, k = jax.lax.scan(
+            inner, (state, alive, code, t_stop, k), None, length=cfg.steps_per_output
+        )[0]
+        failed = alive & ~_all_finite(state)  # non-finite outside the plant state
+        code = jnp.where(failed, 1, code)
+        t_stop = jnp.where(failed, t_good, t_stop)
+        alive = alive & ~failed
+        good = jax.tree_util.tree_map(lambda a, b: jnp.where(alive, a, b), state, good)
         sig = _log(loop, _grid_time(cfg, k), state)
         sig = jax.tree_util.tree_map(lambda a: jnp.where(alive, a, jnp.nan), sig)
-        return carry, sig
+        return ((state, alive, code, t_stop, k), good), sig
 
     t0 = jnp.asarray(cfg.t0, dtype=float)
-    carry0 = (state0, jnp.asarray(True), jnp.asarray(0), t0, jnp.asarray(0))
+    carry0 = ((state0, jnp.asarray(True), jnp.asarray(0), t0, jnp.asarray(0)), state0)
     carry, logs = jax.lax.scan(outer, carry0, None, length=cfg.n_outputs - 1)
-    state, _, code, t_stop, _ = carry
+    (_, _, code, t_stop, _), good = carry
     signals = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), log0, logs)
-    return SimOutput(cfg.times(), signals, code, t_stop, state)
+    return SimOutput(cfg.times(), signals, code, t_stop, good)
 
 
 @partial(jax.jit, static_argnames=("cfg",))
