@@ -79,6 +79,7 @@ from fixedtime.plants.actuators import is_concrete
 from fixedtime.plants.quadrotor import (
     QuadrotorMeasurement,
     QuadrotorParams,
+    euler_trig,
     rotational_terms,
     saturate_virtual_control,
     thrust_and_attitude,
@@ -124,8 +125,7 @@ def measurement_state(y: QuadrotorMeasurement) -> Array:
 def euler_rate_matrix_inv(rho: ArrayLike) -> Array:
     """W(rho)^-1 (omega = W^-1 rho'): [[1, 0, -S theta], [0, C phi, S phi C theta],
     [0, -S phi, C phi C theta]]."""
-    phi, theta = jnp.asarray(rho)[0], jnp.asarray(rho)[1]
-    cf, sf, ct, st = jnp.cos(phi), jnp.sin(phi), jnp.cos(theta), jnp.sin(theta)
+    cf, sf, ct, st, _, _, _ = euler_trig(rho)
     return jnp.array([
         [1.0, 0.0, -st],
         [0.0, cf, sf * ct],

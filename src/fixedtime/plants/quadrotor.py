@@ -36,6 +36,7 @@ from jax.typing import ArrayLike
 
 from fixedtime.core.blocks import SignalInfo, Signals
 from fixedtime.core.functions import sat
+from fixedtime.core.fusion import computed_once
 from fixedtime.core.linalg import inv3
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import require
@@ -199,17 +200,19 @@ def zero_disturbance(t: ArrayLike = 0.0) -> QuadrotorDisturbance:
 # --------------------------------------------------------------------------- kinematics
 
 
+def euler_trig(rho: ArrayLike) -> tuple[Array, ...]:
+    """(cos phi, sin phi, cos theta, sin theta, cos psi, sin psi, tan theta), computed once
+    for all their consumers (core/fusion.py): the matrices below share them."""
+    phi, theta, psi = jnp.asarray(rho)
+    return computed_once(
+        jnp.cos(phi), jnp.sin(phi), jnp.cos(theta), jnp.sin(theta), jnp.cos(psi), jnp.sin(psi),
+        jnp.tan(theta),
+    )  # fmt: skip
+
+
 def rotation_matrix(rho: ArrayLike) -> Array:
     """R_OB = Rz(psi) Ry(theta) Rx(phi) for rho = [phi, theta, psi] (ZYX, body to S_O)."""
-    phi, theta, psi = jnp.asarray(rho)
-    cf, sf, ct, st, cp, sp = (
-        jnp.cos(phi),
-        jnp.sin(phi),
-        jnp.cos(theta),
-        jnp.sin(theta),
-        jnp.cos(psi),
-        jnp.sin(psi),
-    )
+    cf, sf, ct, st, cp, sp, _ = euler_trig(rho)
     return jnp.array([
         [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
         [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
@@ -220,23 +223,14 @@ def rotation_matrix(rho: ArrayLike) -> Array:
 def thrust_direction(rho: ArrayLike) -> Array:
     """A(rho) of eq. 1, the thrust direction R_OB e3:
     [Cphi Cpsi Stheta + Sphi Spsi, Cphi Spsi Stheta - Sphi Cpsi, Ctheta Cphi]."""
-    phi, theta, psi = jnp.asarray(rho)
-    cf, sf, ct, st, cp, sp = (
-        jnp.cos(phi),
-        jnp.sin(phi),
-        jnp.cos(theta),
-        jnp.sin(theta),
-        jnp.cos(psi),
-        jnp.sin(psi),
-    )
+    cf, sf, ct, st, cp, sp, _ = euler_trig(rho)
     return jnp.array([cf * cp * st + sf * sp, cf * sp * st - sf * cp, ct * cf])
 
 
 def euler_rate_matrix(rho: ArrayLike) -> Array:
     """W(rho) of eq. 1, rho' = W omega: [[1, SphiTtheta, CphiTtheta], [0, Cphi, -Sphi],
     [0, Sphi/Ctheta, Cphi/Ctheta]]. Singular at theta = +-pi/2 (Assumption 1)."""
-    phi, theta = jnp.asarray(rho)[0], jnp.asarray(rho)[1]
-    cf, sf, ct, tt = jnp.cos(phi), jnp.sin(phi), jnp.cos(theta), jnp.tan(theta)
+    cf, sf, ct, _, _, _, tt = euler_trig(rho)
     return jnp.array([
         [1.0, sf * tt, cf * tt],
         [0.0, cf, -sf],
@@ -246,9 +240,8 @@ def euler_rate_matrix(rho: ArrayLike) -> Array:
 
 def euler_rate_matrix_dot(rho: ArrayLike, rho_dot: ArrayLike) -> Array:
     """dW/dt of eq. 6 along rho' (the paper's closed form, checked against jax.jvp)."""
-    phi, theta = jnp.asarray(rho)[0], jnp.asarray(rho)[1]
     dphi, dtheta = jnp.asarray(rho_dot)[0], jnp.asarray(rho_dot)[1]
-    cf, sf, ct, st, tt = jnp.cos(phi), jnp.sin(phi), jnp.cos(theta), jnp.sin(theta), jnp.tan(theta)
+    cf, sf, ct, st, _, _, tt = euler_trig(rho)
     c2 = ct**2
     return jnp.array([
         [0.0, dphi * cf * tt + dtheta * sf / c2, -dphi * sf * tt + dtheta * cf / c2],

@@ -16,6 +16,7 @@ import numpy as np
 from jax import Array
 from jax.typing import ArrayLike
 
+from fixedtime.core.fusion import computed_once
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import length, nonnegative, require
 from fixedtime.plants.actuators import is_concrete
@@ -97,15 +98,16 @@ class QuadrotorSmoothReference:
             jnp.asarray(v, dtype=float) for v in (self.center, self.amp, self.omega, self.phase)
         )
         arg = w * t + ph
-        s, co = jnp.sin(arg), jnp.cos(arg)
+        s, co = computed_once(jnp.sin(arg), jnp.cos(arg))
         ya, yw = self.yaw_amp, self.yaw_omega
+        ys, yc = computed_once(jnp.sin(yw * t), jnp.cos(yw * t))
         return QuadrotorReference(
             position=c + a * s,
             velocity=a * w * co,
             acceleration=-a * w**2 * s,
-            yaw=ya * jnp.sin(yw * t),
-            yaw_rate=ya * yw * jnp.cos(yw * t),
-            yaw_acc=-ya * yw**2 * jnp.sin(yw * t),
+            yaw=ya * ys,
+            yaw_rate=ya * yw * yc,
+            yaw_acc=-ya * yw**2 * ys,
         )
 
     def init(self, t0: Array, y0: Any) -> tuple:

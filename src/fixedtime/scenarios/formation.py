@@ -448,6 +448,10 @@ def euler_rotation(i: int, angles: Any) -> np.ndarray:
     return _rot(3, a) @ _rot(1, b) @ _rot(3, c)
 
 
+# compiled once per process: op by op it cost ~11 ms of every Monte Carlo trial's setup
+_ad_inv = jax.jit(lambda C, r: se3.Ad_inv(se3.matrix(C, r)))
+
+
 def initial_relative(v: Mapping[str, Any], p: Formation) -> tuple[np.ndarray, ...]:
     """(C_i/o(0), R_i/o(0), V_tilde_i(0)) per follower under ``initial_reading``."""
     lead = split_body(p.leader.initial_state())
@@ -464,7 +468,7 @@ def initial_relative(v: Mapping[str, Any], p: Formation) -> tuple[np.ndarray, ..
         Ci = D @ E.T @ D @ Co
         Cr = Co.T @ Ci
         Vi = np.concatenate([np.asarray(v["omega0"][i]), np.asarray(v["v0"][i])])
-        Ad = np.asarray(se3.Ad_inv(se3.matrix(jnp.asarray(Cr), jnp.asarray(R[i]))))
+        Ad = np.asarray(_ad_inv(jnp.asarray(Cr), jnp.asarray(R[i])))
         C_rel.append(Cr)
         V_rel.append(Vi - Ad @ Vo)
     return np.stack(C_rel), R, np.stack(V_rel)
@@ -655,6 +659,8 @@ _scenario = functools.partial(
     metrics=_metrics,
     sample=_sample,
     derive=with_wrenches,
+    # the wrenches come from the log alone (no sampled parameter): a chunk in one pass
+    derive_trials=lambda ds, values: with_wrenches(ds, values[0]),
     spread=_spread,
     paper_controllers=("nftsm",),
     default_controller="nftsm",
