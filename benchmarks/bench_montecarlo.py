@@ -1,15 +1,19 @@
 """Monte Carlo throughput: one trial at a time vs vmap batches vs 1 and 2 Dask workers.
 
-    python benchmarks/bench_montecarlo.py [--scenario ID] [--trials 1000] [--single 1000]
-        [--chunk 64] [--batch 16] [--set KEY=VALUE ...] [--out DIR]
+    python benchmarks/bench_montecarlo.py [--scenario ID] [--trials 1000] [--single 50]
+        [--chunk 64] [--batch 64] [--set KEY=VALUE ...] [--out DIR]
 
 Measured in the same run, on the same trials (seed 0): (a) ``simulate`` one trial after
-another, (b) the same trials through ``simulate_lanes`` (vmap, ``batch`` lanes), (c) the
-full ``run_montecarlo`` (store, metrics, manifest) on a LocalCluster of 1 and of 2
-workers, each in a fresh driver process, with the peak resident memory of driver + nannies +
-workers (psutil, summed over the process tree, sampled every 50 ms).
-Compilation is paid before timing (a) and (b); (c) includes worker start-up and each
-worker's load of the compiled program from JAX's persistent cache.
+another, (b) the same trials through ``simulate_lanes`` (vmap, ``batch`` lanes) in this
+process (one XLA device per core), (b1) the same on one core as a worker has it (a child
+process pinned to one core, one XLA device, the workers' XLA flags), (c) the full
+``run_montecarlo`` (prepare, simulate, derive, metrics, Zarr store, manifest) on a
+LocalCluster of 1 and of 2 workers, each in a fresh driver process, with the peak resident
+memory of driver + nannies + workers (psutil, summed over the process tree, sampled every
+50 ms). Compilation is paid before timing (a), (b) and (b1); (c) includes worker start-up
+and each worker's load of the compiled program from JAX's persistent cache. Issue 12's
+targets: (c, 1 worker) / (b1) <= 1.3 and (c, 1 worker) / (c, 2 workers) >= 1.8. The last
+line is JSON.
 """
 
 from __future__ import annotations
@@ -90,6 +94,26 @@ def dask_child(args: argparse.Namespace, overrides: dict) -> None:
     print(json.dumps({"wall": wall, "counts": res.counts}))
 
 
+def one_core_child(args: argparse.Namespace, overrides: dict) -> None:
+    """(b1): prepare and simulate_lanes on this process's one core; prints JSON."""
+    exps = prepare_all(args, overrides, args.trials)
+    batched(exps[: args.batch], args.batch)  # compile (or load)
+    wall, _ = timed(partial(batched, exps, args.batch))
+    print(json.dumps({"wall": wall}))
+
+
+def one_core_run() -> float:
+    """Wall of simulate_lanes in a child pinned to one core, as a LocalCluster worker."""
+    cmd = [sys.executable, __file__, *sys.argv[1:], "--one-core"]
+    env = {**os.environ, **mc._worker_env()}
+    core = min(os.sched_getaffinity(0))
+    proc = subprocess.run(
+        cmd, env=env, stdout=subprocess.PIPE, text=True, check=True,
+        preexec_fn=lambda: os.sched_setaffinity(0, {core}),
+    )  # fmt: skip
+    return json.loads(proc.stdout.strip().splitlines()[-1])["wall"]
+
+
 def dask_run(workers: int, root: Path) -> tuple[float, int, dict]:
     """(wall of run_montecarlo, peak RSS of driver + nannies + workers, counts)."""
     cmd = [sys.executable, __file__, *sys.argv[1:], "--dask-workers", str(workers)]
@@ -106,12 +130,13 @@ def main() -> None:
     ap.add_argument("--scenario", default="arm-admittance/fig2")
     ap.add_argument("--controller", default=None)
     ap.add_argument("--trials", type=int, default=1000)
-    ap.add_argument("--single", type=int, default=1000, help="trials timed one at a time")
+    ap.add_argument("--single", type=int, default=50, help="trials timed one at a time")
     ap.add_argument("--chunk", type=int, default=mc.DEFAULT_CHUNK)
     ap.add_argument("--batch", type=int, default=mc.BATCH)
     ap.add_argument("--set", dest="set_", action="append", default=[], help="KEY=VALUE")
     ap.add_argument("--out", type=Path, default=None, help="keep the stores here")
     ap.add_argument("--dask-workers", type=int, default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--one-core", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--out-root", type=Path, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
     from fixedtime.scenarios.registry import get_scenario
@@ -120,6 +145,8 @@ def main() -> None:
     overrides = {"t_final": 5.0, **parse_assignments(args.set_)}
     if args.dask_workers is not None:
         return dask_child(args, overrides)
+    if args.one_core:
+        return one_core_child(args, overrides)
     root = args.out or Path(tempfile.mkdtemp(prefix="bench-mc-"))
     load0 = os.getloadavg()[0]
     rows: list[tuple[str, float, float, str]] = []
@@ -136,6 +163,8 @@ def main() -> None:
     rows.append((f"vmap, {args.batch} lanes", t_batch, 1e3 * t_batch / args.trials, ""))
 
     del exps, single
+    t_core = one_core_run()
+    rows.append((f"vmap, {args.batch} lanes, one core", t_core, 1e3 * t_core / args.trials, ""))
     walls = {}
     for w in (1, 2):
         wall, peak, counts = dask_run(w, root)
@@ -157,9 +186,27 @@ def main() -> None:
     for name, wall, per, peak in rows:
         print(f"{name:<34} {wall:>9.2f} {per:>15.2f} {peak:>14}")
     print(f"batched speed-up over one at a time: {per_single / (t_batch / args.trials):.2f}x")
-    ratio = walls[1] / walls[2]
-    print(f"2 workers over 1: {ratio:.2f}x (target >= 1.6x)")
+    ratio, overhead = walls[1] / walls[2], walls[1] / t_core
+    print(f"run_montecarlo on 1 worker / vmap on one core: {overhead:.2f} (target <= 1.3)")
+    print(f"2 workers over 1: {ratio:.2f}x (target >= 1.8x)")
     print(f"counts (2 workers): {counts}")
+    record = {
+        "benchmark": "montecarlo",
+        "scenario": args.scenario,
+        "controller": args.controller,
+        "trials": args.trials,
+        "overrides": overrides,
+        "batch": args.batch,
+        "chunk": args.chunk,
+        "per_trial_ms": {name: round(per, 3) for name, _, per, _ in rows},
+        "ratio_montecarlo_1_worker_vs_vmap_one_core": round(overhead, 3),
+        "ratio_2_workers_vs_1": round(ratio, 3),
+        "load_before": round(load0, 2),
+        "load_after": round(os.getloadavg()[0], 2),
+        "cpus": os.cpu_count(),
+        "date": time.strftime("%Y-%m-%d"),
+    }
+    print(json.dumps(record))
 
 
 if __name__ == "__main__":
