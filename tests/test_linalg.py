@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import fixedtime  # noqa: F401
-from fixedtime.core.linalg import inv2, solve2, solve_spd, solve_spd_cholesky
+from fixedtime.core.linalg import inv2, matvec, solve2, solve_spd, solve_spd_cholesky
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 7, 12])
@@ -40,3 +40,13 @@ def test_two_by_two_general():
         solve2(A, b), np.linalg.solve(A, b[..., None])[..., 0], rtol=1e-10, atol=1e-12
     )
     np.testing.assert_allclose(inv2(A), np.linalg.inv(A), rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("n", [1, 2, 6])
+def test_matvec_equals_the_matrix_product(n):
+    """Batched and not, under jit: the same numbers as NumPy's A @ v to rounding."""
+    rng = np.random.default_rng(n)
+    A, v = rng.normal(size=(5, n, n)), rng.normal(size=(5, n))
+    want = (A @ v[..., None])[..., 0]
+    np.testing.assert_allclose(np.asarray(jax.jit(matvec)(A, v)), want, rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(np.asarray(matvec(A[0], v[0])), want[0], rtol=1e-14, atol=1e-15)

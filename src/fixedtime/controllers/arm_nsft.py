@@ -45,6 +45,7 @@ from fixedtime.controllers.switching_manifold import (
 )
 from fixedtime.core.blocks import SignalInfo
 from fixedtime.core.functions import sig
+from fixedtime.core.linalg import matvec
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import in_open, nonnegative, positive, require
 from fixedtime.observers.rbf import ArmRBFModel
@@ -195,7 +196,7 @@ class ArmNSFT:
         k = nsft_terms(self.gains, y, ref)
         M, C, G, msig = self.model.terms(z, y.q, y.qdot)
         tau0, tau1 = nsft_switching_torques(self.gains, k["s"])
-        tau = M @ k["eta_dot"] + C @ k["eta"] + G - y.tau_e + tau0 + tau1
+        tau = matvec(M, k["eta_dot"]) + matvec(C, k["eta"]) + G - y.tau_e + tau0 + tau1
         signals = {
             "s": k["s"],
             "eta": k["eta"],

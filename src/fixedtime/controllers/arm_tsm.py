@@ -53,6 +53,7 @@ from fixedtime.controllers.tsm import (
     tsm_switch,
 )
 from fixedtime.core.blocks import SignalInfo
+from fixedtime.core.linalg import matvec
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import require
 from fixedtime.plants.arm2 import ArmMeasurement
@@ -97,7 +98,7 @@ class ArmTSM:
         M, C, G, _ = self.model.terms((), y.q, y.qdot)
         switch = tsm_switch(g, M, switching_function(self.switching, self.Phi)(s))
         a = tsm_equivalent_acceleration(g, edot, jnp.asarray(ref.qddot))
-        tau = M @ a + C @ y.qdot + G - y.tau_e + switch
+        tau = matvec(M, a) + matvec(C, y.qdot) + G - y.tau_e + switch
         return tau, {"s": s, "e_manifold": e, "tau_switch": switch}
 
     def derivative(

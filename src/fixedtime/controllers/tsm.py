@@ -27,6 +27,7 @@ import jax.numpy as jnp
 from jax import Array
 
 from fixedtime.core.functions import abs_pow, sat_boundary_layer, sig
+from fixedtime.core.linalg import matvec
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import nonnegative, odd_positive_integer, positive, require
 
@@ -89,7 +90,7 @@ def tsm_equivalent_acceleration(g: TSMGains, edot: Array, ref_ddot: Array) -> Ar
 
 def tsm_switch(g: TSMGains, M: Array, sw: Array) -> Array:
     """-M (K sw(s)): the switching force, premultiplied by the model's inertia."""
-    return -M @ (jnp.asarray(g.K) * sw)
+    return -matvec(M, jnp.asarray(g.K) * sw)
 
 
 def check_switching(kind: str, width: float, width_name: str = "Phi") -> None:

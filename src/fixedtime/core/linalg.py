@@ -74,6 +74,17 @@ def cholesky_solve(A: list, b: list) -> list:
     return x
 
 
+def matvec(A: Array, v: Array) -> Array:
+    """A v for a small square A, as element-wise products summed column by column: it fuses
+    with its neighbours, where XLA CPU runs every ``A @ v`` as its own dot kernel (the arm
+    loop's step had 12-16 of them beside ~80 fused kernels)."""
+    A, v = jnp.asarray(A), jnp.asarray(v)
+    out = A[..., :, 0] * v[..., None, 0]
+    for j in range(1, A.shape[-1]):
+        out = out + A[..., :, j] * v[..., None, j]
+    return out
+
+
 def solve2(A: Array, b: Array) -> Array:
     """Solve a general 2x2 system by Cramer's rule."""
     det = A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] * A[..., 1, 0]

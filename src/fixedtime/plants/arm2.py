@@ -22,7 +22,7 @@ import jax.numpy as jnp
 from jax import Array
 
 from fixedtime.core.blocks import SignalInfo
-from fixedtime.core.linalg import solve_spd
+from fixedtime.core.linalg import matvec, solve_spd
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import positive, require
 
@@ -155,7 +155,7 @@ class Arm2:
         """q'' = M^-1 (tau + tau_e - C q' - G - d), eq. 1."""
         p = self.params
         q, qd = x[:2], x[2:]
-        rhs = u + w.tau_e - coriolis_matrix(p, q, qd) @ qd - gravity_vector(p, q) - w.d
+        rhs = u + w.tau_e - matvec(coriolis_matrix(p, q, qd), qd) - gravity_vector(p, q) - w.d
         return jnp.concatenate([qd, solve_spd(mass_matrix(p, q), rhs)])
 
     def measure(self, t: Array, x: Array, w: ArmExogenous) -> ArmMeasurement:
