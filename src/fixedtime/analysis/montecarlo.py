@@ -218,6 +218,13 @@ def check_config(config: SimConfig, reference: SimConfig, trial: int, scenario_i
         )
 
 
+def lanes(items: Sequence[Any], start: int, batch: int) -> tuple[list, int]:
+    """``items[start : start + batch]`` padded to ``batch`` with copies of its last item,
+    and how many are real: every batch is computed by the same ``batch``-lane program."""
+    part = list(items[start : start + batch])
+    return part + [part[-1]] * (batch - len(part)), len(part)
+
+
 def simulate_lanes(
     loops: Sequence[ClosedLoop], x0s: Sequence[np.ndarray], config: SimConfig, batch: int
 ) -> SimOutput:
@@ -225,10 +232,8 @@ def simulate_lanes(
     copies of its last trial), so a trial's numbers do not depend on its neighbours."""
     parts = []
     for a in range(0, len(loops), batch):
-        lp, xs = list(loops[a : a + batch]), list(x0s[a : a + batch])
-        n = len(lp)
-        lp += [lp[-1]] * (batch - n)
-        xs += [xs[-1]] * (batch - n)
+        lp, n = lanes(loops, a, batch)
+        xs, _ = lanes(x0s, a, batch)
         out = simulate_batch(stack(lp), np.stack(xs), config)
         parts.append(jax.tree_util.tree_map(lambda v, n=n: np.asarray(v)[:n], out))
     signals = {k: np.concatenate([p.signals[k] for p in parts]) for k in parts[0].signals}
@@ -276,11 +281,10 @@ def derived_trials(
     if scenario.derive_trials is not None:
         parts = []
         for a in range(0, len(values), batch):
-            vals, n = list(values[a : a + batch]), len(values[a : a + batch])
-            pad = [a + n - 1] * (batch - n)  # a view without padding, a copy with
-            sub = ds.isel(trial=list(range(a, a + n)) + pad if pad else slice(a, a + n))
-            derived = scenario.derive_trials(sub, vals + [vals[-1]] * (batch - n))
-            parts.append(derived.isel(trial=slice(0, n)))
+            vals, n = lanes(values, a, batch)
+            idx, _ = lanes(range(len(values)), a, batch)
+            sub = ds.isel(trial=slice(a, a + n) if n == batch else idx)  # a view if unpadded
+            parts.append(scenario.derive_trials(sub, vals).isel(trial=slice(0, n)))
     elif len(values) == 1:
         return scenario.derive(ds, values[0])
     else:

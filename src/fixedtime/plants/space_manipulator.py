@@ -52,7 +52,7 @@ from jax import Array
 
 from fixedtime.core.blocks import SignalInfo
 from fixedtime.core.fusion import computed_once
-from fixedtime.core.linalg import solve_spd
+from fixedtime.core.linalg import matvec, solve_spd
 from fixedtime.core.pytree import pytree_dataclass, replace, static_field
 from fixedtime.core.validate import length, positive, require
 
@@ -195,11 +195,6 @@ def _mm(A: Array, B: Array) -> Array:
     return sum(A[..., :, k, None] * B[..., None, k, :] for k in range(3))
 
 
-def _mv(A: Array, v: Array) -> Array:
-    """Batched matrix-vector product A v as element-wise sums."""
-    return sum(A[..., :, k] * v[..., None, k] for k in range(A.shape[-1]))
-
-
 class Kinematics(NamedTuple):
     """Link kinematics in the base frame B (origin at the base COM), eq. 3-5."""
 
@@ -226,9 +221,9 @@ def _chain(p: SpaceManipulatorParams, q: Array) -> tuple[Array, Array, Array, Ar
     for i in range(1, N_JOINTS):
         Rs.append(_mm(Rs[-1], E[i]))
     R = jnp.stack(Rs)  # (7, 3, 3) R_Bi, i = 1..7
-    axis = jnp.concatenate([axes[:1], _mv(R[:-1], axes[1:])])  # z_i = R_B(i-1) axis_i
-    to_com = _mv(R, a)  # R_Bi a_i
-    step = to_com + _mv(R, b[1:])  # rho_{i+1} - rho_i
+    axis = jnp.concatenate([axes[:1], matvec(R[:-1], axes[1:])])  # z_i = R_B(i-1) axis_i
+    to_com = matvec(R, a)  # R_Bi a_i
+    step = to_com + matvec(R, b[1:])  # rho_{i+1} - rho_i
     lower = np.tril(np.ones((N_JOINTS, N_JOINTS)), -1)[:, :, None]
     joint = b[0] + jnp.sum(lower * step[None], 1)  # exclusive cumulative sum
     return R, axis, joint, joint + to_com
@@ -490,7 +485,7 @@ def _spatial(p: SpaceManipulatorParams, q: Array) -> _Spatial:
 
 def _apply_inertia(m: Array, h: Array, I_O: Array, w: Array, v: Array) -> tuple[Array, Array]:
     """I [w; v] = [I_O w + h x v; m v - h x w] (spatial inertia about O), per body."""
-    return _mv(I_O, w) + _cross(h, v), m[..., None] * v - _cross(h, w)
+    return matvec(I_O, w) + _cross(h, v), m[..., None] * v - _cross(h, w)
 
 
 def _crba(sp: _Spatial) -> InertiaBlocks:

@@ -48,6 +48,7 @@ import jax.numpy as jnp
 from jax import Array
 
 from fixedtime.core.blocks import SignalInfo
+from fixedtime.core.linalg import matvec
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import length, nonnegative, positive, require
 from fixedtime.plants import uvms_planar as planar
@@ -135,11 +136,6 @@ def small_sum(x: Array, axis: int) -> Array:
     return out
 
 
-def mv(A: Array, x: Array) -> Array:
-    """A @ x for a small matrix, element-wise."""
-    return small_sum(A * x[None, :], -1)
-
-
 def mm(A: Array, B: Array) -> Array:
     """A @ B for small matrices, element-wise."""
     return small_sum(A[:, :, None] * B[None, :, :], 1)
@@ -190,14 +186,14 @@ def end_effector_body(p: UvmsParams, th: Array) -> Array:
 def forward_kinematics(p: UvmsParams, q: Array) -> Array:
     """eta = h(q) = [p_v + R(psi) r_ee^B(theta), psi, theta1, theta2] (L32, L133)."""
     q = _f(q)
-    ee = q[:3] + mv(rotation(q[3]), end_effector_body(p, q[4:6]))
+    ee = q[:3] + matvec(rotation(q[3]), end_effector_body(p, q[4:6]))
     return jnp.concatenate([ee, q[3:6]])
 
 
 def inverse_kinematics(p: UvmsParams, eta: Array) -> Array:
     """q = h^-1(eta): theta = eta[4:6], psi = eta[3], p_v = eta[:3] - R(psi) r_ee^B(theta)."""
     eta = _f(eta)
-    pv = eta[:3] - mv(rotation(eta[3]), end_effector_body(p, eta[4:6]))
+    pv = eta[:3] - matvec(rotation(eta[3]), end_effector_body(p, eta[4:6]))
     return jnp.concatenate([pv, eta[3:6]])
 
 
@@ -228,7 +224,7 @@ def jacobian_inverse(p: UvmsParams, q: Array) -> Array:
 
 def q_dot(q: Array, nu: Array) -> Array:
     """q' = [R(psi) [u, v, w], r, theta'] (L35, plant coordinates)."""
-    return jnp.concatenate([mv(rotation(q[3]), nu[:3]), nu[3:6]])
+    return jnp.concatenate([matvec(rotation(q[3]), nu[:3]), nu[3:6]])
 
 
 def jacobian_dot_nu(p: UvmsParams, q: Array, nu: Array) -> Array:
@@ -239,32 +235,32 @@ def jacobian_dot_nu(p: UvmsParams, q: Array, nu: Array) -> Array:
     l1, l2 = _f(p.link_lengths[0]), _f(p.link_lengths[1])
     th, thd = q[4:6], nu[4:6]
     r_ee, J_arm = _arm_points(p, th)[2]
-    Jth = mv(J_arm, thd)
+    Jth = matvec(J_arm, thd)
     w = nu[:3] + nu[3] * _ez_cross(r_ee) + Jth
     a1, a12 = thd[0] ** 2, (thd[0] + thd[1]) ** 2
     c1, s1 = jnp.cos(th[0]), jnp.sin(th[0])
     c12, s12 = jnp.cos(th[0] + th[1]), jnp.sin(th[0] + th[1])
     Jd_th = jnp.stack([-l1 * c1 * a1 - l2 * c12 * a12, -l1 * s1 * a1 - l2 * s12 * a12, 0 * c1])
-    top = mv(rotation(q[3]), nu[3] * _ez_cross(w + Jth) + Jd_th)
+    top = matvec(rotation(q[3]), nu[3] * _ez_cross(w + Jth) + Jd_th)
     return jnp.concatenate([top, jnp.zeros(3)])
 
 
 def jacobian_dot_nu_autodiff(p: UvmsParams, q: Array, nu: Array) -> Array:
     """J' nu as one forward-mode JVP of q -> J(q) nu along q' (nu held): the reference."""
-    return jax.jvp(lambda qq: mv(jacobian(p, qq), nu), (q,), (q_dot(q, nu),))[1]
+    return jax.jvp(lambda qq: matvec(jacobian(p, qq), nu), (q,), (q_dot(q, nu),))[1]
 
 
 def task_state(p: UvmsParams, x: Array) -> tuple[Array, Array]:
     """(eta, eta') from the plant state x = [q, nu]."""
     q, nu = x[:6], x[6:]
-    return forward_kinematics(p, q), mv(jacobian(p, q), nu)
+    return forward_kinematics(p, q), matvec(jacobian(p, q), nu)
 
 
 def initial_state(p: UvmsParams, eta0: Array, eta_dot0: Array | None = None) -> Array:
     """x0 = [q0, nu0] from task coordinates: q0 = h^-1(eta0), nu0 = J^-1 eta0'."""
     q0 = inverse_kinematics(p, eta0)
     ed = jnp.zeros(6) if eta_dot0 is None else _f(eta_dot0)
-    return jnp.concatenate([q0, mv(jacobian_inverse(p, q0), ed)])
+    return jnp.concatenate([q0, matvec(jacobian_inverse(p, q0), ed)])
 
 
 # -------------------------------------------------------------------------------- inertia
@@ -341,7 +337,7 @@ def mass_matrix_and_derivative(p: UvmsParams, theta: Array) -> tuple[Array, Arra
 def kinetic_energy(p: UvmsParams, x: Array) -> Array:
     """T = 1/2 nu^T M(theta) nu (J), bodies plus fluid (added mass)."""
     nu = x[6:]
-    return 0.5 * jnp.sum(nu * mv(mass_matrix(p, x[4:6]), nu))
+    return 0.5 * jnp.sum(nu * matvec(mass_matrix(p, x[4:6]), nu))
 
 
 def inertial_impulse(p: UvmsParams, x: Array) -> tuple[Array, Array]:
@@ -349,8 +345,8 @@ def inertial_impulse(p: UvmsParams, x: Array) -> tuple[Array, Array]:
     through its origin, p_r + (x_v P_y - y_v P_x); p = M nu (bodies plus fluid, Kirchhoff).
     Both are conserved with tau = 0, no damping and g = 0."""
     q, nu = x[:6], x[6:]
-    pm = mv(mass_matrix(p, q[4:6]), nu)
-    P = mv(rotation(q[3]), pm[:3])
+    pm = matvec(mass_matrix(p, q[4:6]), nu)
+    P = matvec(rotation(q[3]), pm[:3])
     return P, pm[3] + q[0] * P[1] - q[1] * P[0]
 
 
@@ -362,7 +358,7 @@ def inertial_bias(p: UvmsParams, theta: Array, nu: Array) -> tuple[Array, Array]
     -dT/dtheta1, -dT/dtheta2] (Kirchhoff + Lagrange; dM/dtheta closed form, tested against
     forward-mode AD of M)."""
     M, dM_dth = mass_matrix_and_derivative(p, theta)  # dM_dth: (6, 6, 2)
-    pm = mv(M, nu)
+    pm = matvec(M, nu)
     u, v, r = nu[0], nu[1], nu[3]
     dMnu = small_sum(small_sum(dM_dth * nu[4:6], -1) * nu, -1)  # M'(theta, theta') nu
     dT = 0.5 * small_sum(small_sum(dM_dth * (nu[:, None, None] * nu[None, :, None]), 0), 0)
@@ -536,7 +532,7 @@ class Uvms:
         """tau from the block input (identity, or J^T tau_eta)."""
         if self.input_space == "body":
             return u
-        return mv(jacobian(self.params, x[:6]).T, u)
+        return matvec(jacobian(self.params, x[:6]).T, u)
 
     def dynamics(self, t: Array, x: Array, u: Array, w: Array) -> Array:
         """x' = [q', nu'], nu' = M^-1 (tau - b) + J^-1 d (task) or M^-1 (tau + d - b);
