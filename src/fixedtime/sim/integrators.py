@@ -24,20 +24,21 @@ def _axpy(a: Any, x: Any, y: Any) -> Any:
     return jax.tree_util.tree_map(lambda xi, yi: yi + a * xi, x, y)
 
 
-def euler_step(f: VectorField, t: Any, x: Any, dt: Any, t_end: Any = None) -> Any:
-    """One explicit Euler step."""
-    return _axpy(dt, f(t, x), x)
+def euler_step(f: VectorField, t: Any, x: Any, dt: Any, t_end: Any = None, k1: Any = None) -> Any:
+    """One explicit Euler step (``k1``: ``f(t, x)`` if the caller has it already)."""
+    return _axpy(dt, f(t, x) if k1 is None else k1, x)
 
 
-def rk4_step(f: VectorField, t: Any, x: Any, dt: Any, t_end: Any = None) -> Any:
+def rk4_step(f: VectorField, t: Any, x: Any, dt: Any, t_end: Any = None, k1: Any = None) -> Any:
     """One classical Runge-Kutta step of order 4.
 
     ``t_end`` (default ``t + dt``) is the step's end time; its last stage is evaluated at
-    ``nextafter(t_end, -inf)`` (see the module docstring).
+    ``nextafter(t_end, -inf)`` (see the module docstring). ``k1``: ``f(t, x)`` if the
+    caller has it already (the closed loop logs what its first stage computes).
     """
     t_end = t + dt if t_end is None else t_end
     t4 = jnp.nextafter(jnp.asarray(t_end, dtype=jnp.float64), -jnp.inf)
-    k1 = f(t, x)
+    k1 = f(t, x) if k1 is None else k1
     k2 = f(t + dt / 2, _axpy(dt / 2, k1, x))
     k3 = f(t + dt / 2, _axpy(dt / 2, k2, x))
     k4 = f(t4, _axpy(dt, k3, x))

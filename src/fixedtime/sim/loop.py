@@ -184,41 +184,46 @@ def controller_output_and_next(
     return u, signals, lambda ua: jax.tree_util.tree_map(lambda a, b: a + ts * b, z, rate(ua))
 
 
-def _evaluate(loop: ClosedLoop, t: Array, x: Array, z: Any, r: Any):
-    w = loop.disturbance(t)
-    y = loop.plant.measure(t, x, w)
-    ref, ref_signals = loop.reference.output(t, r, y)
-    u, ctrl_signals, rate = controller_output_and_rate(loop.controller, t, z, y, ref)
-    u_applied = loop.actuator(t, u)
-    return w, y, ref, u, u_applied, ref_signals, ctrl_signals, lambda: rate(u_applied)
-
-
-def _log(loop: ClosedLoop, t: Array, state: tuple) -> dict[str, Array]:
-    x, z, r = state
-    w, y, ref, u, ua, rs, cs, _ = _evaluate(loop, t, x, z, r)
-    out = dict(loop.plant.signals(t, x, w))
-    out.update(rs)
-    out.update(cs)
-    out["e"] = loop.error(ref, y)
-    out["u"] = u
-    out["u_applied"] = ua
+def _law_signals(loop: ClosedLoop, ref: Any, y: Any, u: Array, ua: Array, rs: dict, cs: dict):
+    """What one evaluation of reference, controller and actuator logs at its time."""
+    out = {**rs, **cs, "e": loop.error(ref, y), "u": u, "u_applied": ua}
     alias = getattr(type(loop.plant), "input_signal", None)  # the plant's name for its input
     if alias:
         out[alias] = ua
     return {k: jnp.asarray(v, dtype=float) for k, v in out.items()}
 
 
-def _continuous_step(loop: ClosedLoop, cfg: SimConfig, t: Array, t1: Array, state: tuple):
-    def field(tt, X):
-        x, z, r = X
-        w, y, ref, u, ua, _, _, zdot = _evaluate(loop, tt, x, z, r)
-        return (
-            loop.plant.dynamics(tt, x, ua, w),
-            zdot(),
-            loop.reference.derivative(tt, r, y),
-        )
+def _plant_signals(loop: ClosedLoop, t: Array, x: Array) -> dict[str, Array]:
+    sig = loop.plant.signals(t, x, loop.disturbance(t))
+    return {k: jnp.asarray(v, dtype=float) for k, v in sig.items()}
 
-    return STEPPERS[cfg.method](field, t, state, t1 - t, t1)
+
+def _evaluate(loop: ClosedLoop, t: Array, x: Array, z: Any, r: Any):
+    w = loop.disturbance(t)
+    y = loop.plant.measure(t, x, w)
+    ref, ref_signals = loop.reference.output(t, r, y)
+    u, ctrl_signals, rate = controller_output_and_rate(loop.controller, t, z, y, ref)
+    ua = loop.actuator(t, u)
+    return w, y, ua, _law_signals(loop, ref, y, u, ua, ref_signals, ctrl_signals), lambda: rate(ua)
+
+
+def _log(loop: ClosedLoop, t: Array, state: tuple) -> dict[str, Array]:
+    x, z, r = state
+    return {**_plant_signals(loop, t, x), **_evaluate(loop, t, x, z, r)[3]}
+
+
+# A step returns (state at t1, the law's signals at t): what its first evaluation computed,
+# so that logging a sample costs no second evaluation of the loop (that had doubled the
+# compiled program; see _simulate).
+def _continuous_step(loop: ClosedLoop, cfg: SimConfig, t: Array, t1: Array, state: tuple):
+    def field(tt, X, observe=False):
+        x, z, r = X
+        w, y, ua, signals, zdot = _evaluate(loop, tt, x, z, r)
+        dX = (loop.plant.dynamics(tt, x, ua, w), zdot(), loop.reference.derivative(tt, r, y))
+        return (dX, signals) if observe else dX
+
+    k1, signals = field(t, state, observe=True)
+    return STEPPERS[cfg.method](field, t, state, t1 - t, t1, k1=k1), signals
 
 
 def _sampled_step(loop: ClosedLoop, cfg: SimConfig, t: Array, t1: Array, state: tuple):
@@ -226,8 +231,9 @@ def _sampled_step(loop: ClosedLoop, cfg: SimConfig, t: Array, t1: Array, state: 
     Ts = t1 - t
     w = loop.disturbance(t)
     y = loop.plant.measure(t, x, w)
-    ref, _ = loop.reference.output(t, r, y)
-    u, _, z_next = controller_output_and_next(loop.controller, t, z, y, ref, Ts)
+    ref, rs = loop.reference.output(t, r, y)
+    u, cs, z_next = controller_output_and_next(loop.controller, t, z, y, ref, Ts)
+    ua = loop.actuator(t, u)
     h = Ts / cfg.substeps
 
     def plant_field(tt, xx):
@@ -239,10 +245,10 @@ def _sampled_step(loop: ClosedLoop, cfg: SimConfig, t: Array, t1: Array, state: 
         return STEPPERS[cfg.method](plant_field, ta, xx, tb - ta, tb), None
 
     x1, _ = jax.lax.scan(sub, x, jnp.arange(cfg.substeps))
-    z1 = z_next(loop.actuator(t, u))
+    z1 = z_next(ua)
     rdot = loop.reference.derivative(t, r, y)
     r1 = jax.tree_util.tree_map(lambda a, b: a + Ts * b, r, rdot)
-    return (x1, z1, r1)
+    return (x1, z1, r1), _law_signals(loop, ref, y, u, ua, rs, cs)
 
 
 def _grid_time(cfg: SimConfig, k: Array) -> Array:
@@ -273,46 +279,58 @@ def initial_state(loop: ClosedLoop, x0: Array, t0: float = 0.0) -> tuple:
 def _simulate(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
     step_fn = _continuous_step if cfg.mode == "continuous" else _sampled_step
     state0 = initial_state(loop, x0, cfg.t0)
-    log0 = _log(loop, jnp.asarray(cfg.t0, dtype=float), state0)
+    t0 = jnp.asarray(cfg.t0, dtype=float)
+    nothing = jax.tree_util.tree_map(
+        lambda a: jnp.zeros(a.shape, a.dtype),
+        jax.eval_shape(lambda s: _evaluate(loop, t0, *s)[3], state0),
+    )
 
-    # the step counter k rides in the carry: scanning over an index array (xs) made XLA
+    # The sample at t_j is logged from the first step after it: the plant's own signals at
+    # the block's start, the law's from what that step's first evaluation computed (kept
+    # in the carry); only the last sample evaluates the loop once more, after the scan.
+    # The step counter k rides in the carry: scanning over an index array (xs) made XLA
     # slice it every step, which cost up to 2x the step itself (bench_peers --profile).
     # Every step checks the plant state (finite, violations) and dates a failure to the
     # step; the whole state (controller buffers too) is checked and kept once per logged
     # sample: a per-step check and freeze of a large leaf (the formation law's ring buffer,
     # 2.5 MB at 64 lanes) read and copied it every step, 17 % of that loop.
-    def inner(carry, _):
-        state, alive, code, t_stop, k = carry
-        t, t1 = _grid_time(cfg, k), _grid_time(cfg, k + 1)
-        new = step_fn(loop, cfg, t, t1, state)
-        flags = loop.plant.violations(t1, new[0])
-        finite = _all_finite(new[0])
-        ok = finite & ~jnp.any(flags)
-        reason = jnp.where(~finite, 1, 2 + jnp.argmax(flags))
-        code = jnp.where(alive & ~ok, reason, code)
-        t_stop = jnp.where(alive & ok, t1, t_stop)
-        return (new, alive & ok, code, t_stop, k + 1), None
-
     def outer(carry, _):
         (state, alive, code, t_stop, k), good = carry
-        t_good = _grid_time(cfg, k)
-        state, alive, code, t_stop, k = jax.lax.scan(
-            inner, (state, alive, code, t_stop, k), None, length=cfg.steps_per_output
+        k_first, alive_first = k, alive
+        t_first = _grid_time(cfg, k)
+        plant_signals = _plant_signals(loop, t_first, state[0])
+
+        def inner(carry, _):
+            state, alive, code, t_stop, k, seen = carry
+            t, t1 = _grid_time(cfg, k), _grid_time(cfg, k + 1)
+            new, signals = step_fn(loop, cfg, t, t1, state)
+            seen = jax.tree_util.tree_map(lambda a, b: jnp.where(k == k_first, a, b), signals, seen)
+            flags = loop.plant.violations(t1, new[0])
+            finite = _all_finite(new[0])
+            ok = finite & ~jnp.any(flags)
+            reason = jnp.where(~finite, 1, 2 + jnp.argmax(flags))
+            code = jnp.where(alive & ~ok, reason, code)
+            t_stop = jnp.where(alive & ok, t1, t_stop)
+            return (new, alive & ok, code, t_stop, k + 1, seen), None
+
+        state, alive, code, t_stop, k, seen = jax.lax.scan(
+            inner, (state, alive, code, t_stop, k, nothing), None, length=cfg.steps_per_output
         )[0]
         failed = alive & ~_all_finite(state)  # non-finite outside the plant state
         code = jnp.where(failed, 1, code)
-        t_stop = jnp.where(failed, t_good, t_stop)
+        t_stop = jnp.where(failed, t_first, t_stop)
         alive = alive & ~failed
         good = jax.tree_util.tree_map(lambda a, b: jnp.where(alive, a, b), state, good)
-        sig = _log(loop, _grid_time(cfg, k), state)
-        sig = jax.tree_util.tree_map(lambda a: jnp.where(alive, a, jnp.nan), sig)
+        sig = {**plant_signals, **seen}
+        sig = jax.tree_util.tree_map(lambda a: jnp.where(alive_first, a, jnp.nan), sig)
         return ((state, alive, code, t_stop, k), good), sig
 
-    t0 = jnp.asarray(cfg.t0, dtype=float)
     carry0 = ((state0, jnp.asarray(True), jnp.asarray(0), t0, jnp.asarray(0)), state0)
     carry, logs = jax.lax.scan(outer, carry0, None, length=cfg.n_outputs - 1)
-    (_, _, code, t_stop, _), good = carry
-    signals = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), log0, logs)
+    (state, alive, code, t_stop, k), good = carry
+    last = _log(loop, _grid_time(cfg, k), state)
+    last = jax.tree_util.tree_map(lambda a: jnp.where(alive, a, jnp.nan), last)
+    signals = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a, b[None]]), logs, last)
     return SimOutput(cfg.times(), signals, code, t_stop, good)
 
 
