@@ -78,29 +78,28 @@ def test_history_interpolates_an_analytic_signal_and_holds_s0_before_the_delay()
     S_of = lambda t: jnp.stack([f(t), 2.0 * f(t)])  # two followers, (2, 6)  # noqa: E731
     lag = jnp.array([[0.0, 0.373], [1.237, 0.0]])
     h = history_init(S_of(0.0), L)
-    read = jax.jit(lambda h, S, lag: history_read(h, S, lag, TS))
+    read = jax.jit(lambda h, lag: history_read(h, lag, TS))
     push = jax.jit(history_push)
     bound = TS**2 * w**2 / 8 * 2.0 + 1e-12  # linear interpolation of 2 sin(w t)
     for k in range(400):
         t = k * TS
-        S = S_of(t)
-        got = np.asarray(read(h, S, lag))
+        h = push(h, S_of(t))  # the current sample, then the read
+        got = np.asarray(read(h, lag))
         for i in range(2):
             for j in range(2):
                 want = np.asarray(S_of(max(t - float(lag[i, j]), 0.0))[j])
                 assert np.max(np.abs(got[i, j] - want)) <= bound, (k, i, j)
-        h = push(h, S)
     # before t = T_ij the history is the constant S_j(0) (Sec. 4)
-    h0 = push(push(history_init(S_of(0.0), L), S_of(0.0)), S_of(TS))
-    early = np.asarray(read(h0, S_of(2 * TS), lag))
+    h0 = push(push(push(history_init(S_of(0.0), L), S_of(0.0)), S_of(TS)), S_of(2 * TS))
+    early = np.asarray(read(h0, lag))
     np.testing.assert_allclose(early[1, 0], np.asarray(S_of(0.0)[0]), atol=0)
 
 
 def test_history_with_zero_delay_reads_the_current_sample():
-    h = jax.jit(history_push)(history_init(jnp.ones((3, 6)), 5), jnp.full((3, 6), 2.0))
-    now = jnp.full((3, 6), 7.0)
-    read = jax.jit(lambda h, now: history_read(h, now, jnp.zeros((3, 3)), TS))
-    np.testing.assert_array_equal(read(h, now), 7.0)
+    push = jax.jit(history_push)
+    h = push(push(history_init(jnp.ones((3, 6)), 5), jnp.full((3, 6), 2.0)), jnp.full((3, 6), 7.0))
+    read = jax.jit(lambda h: history_read(h, jnp.zeros((3, 3)), TS))
+    np.testing.assert_array_equal(read(h), 7.0)
 
 
 # ----------------------------------------------------------------------------- eq. 85-87

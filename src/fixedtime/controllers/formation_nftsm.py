@@ -281,24 +281,21 @@ def history_push(h: DelayHistory, S_now: ArrayLike) -> DelayHistory:
     return DelayHistory(buf, h.count + 1)
 
 
-def history_read(h: DelayHistory, S_now: ArrayLike, lag: ArrayLike, dt: float) -> Array:
-    """S_j(t_k - lag_ij) for every pair, (n, n, 6): linear interpolation between the
-    samples around t_k - lag_ij (the current sample is ``S_now``, not yet pushed); before
-    the first sample, S_j(0). Needs lag_ij <= (L - 1) dt (checked when a controller is
-    built)."""
-    S_now = jnp.asarray(S_now)
+def history_read(h: DelayHistory, lag: ArrayLike, dt: float) -> Array:
+    """S_j(t_k - lag_ij) for every pair, (n, n, 6), from a history whose last pushed
+    sample is the current one (k = count - 1): linear interpolation between the samples
+    around t_k - lag_ij; before the first sample, S_j(0). Needs lag_ij <= (L - 1) dt
+    (checked when a controller is built). Pushing first and reading the pushed buffer
+    lets XLA update it in place (reading the old buffer beside the new one had copied
+    it twice a step: 2.5 MB at 64 lanes)."""
     L, n = h.buffer.shape[0], h.buffer.shape[1]
-    pos = jnp.maximum(h.count - jnp.asarray(lag) / dt, 0.0)  # (n, n), in samples
+    k = h.count - 1
+    pos = jnp.maximum(k - jnp.asarray(lag) / dt, 0.0)  # (n, n), in samples
     m0 = jnp.floor(pos).astype(jnp.int32)
     frac = (pos - m0)[..., None]
-    m1 = jnp.minimum(m0 + 1, h.count)
+    m1 = jnp.minimum(m0 + 1, k)
     cols = jnp.broadcast_to(jnp.arange(n)[None, :], m0.shape)
-
-    def value(m: Array) -> Array:
-        past = h.buffer[m % L, cols]  # (n, n, 6)
-        return jnp.where((m == h.count)[..., None], S_now[cols], past)
-
-    return (1.0 - frac) * value(m0) + frac * value(m1)
+    return (1.0 - frac) * h.buffer[m0 % L, cols] + frac * h.buffer[m1 % L, cols]
 
 
 # ----------------------------------------------------------------------------- gains
@@ -607,7 +604,8 @@ class FormationNFTSM:
         )
         T = self.delays(t)  # (n, n)
         o = self.topology(t)  # (n, n), zero diagonal
-        Sd = history_read(z.history, S, T, float(self.sample_time))  # (n, n, 6)
+        hist = history_push(z.history, S)
+        Sd = history_read(hist, T, float(self.sample_time))  # (n, n, 6)
         nd = jnp.sqrt(jnp.sqrt(jnp.sum(Sd * Sd, axis=-1)))  # ||S_j(t - T_ij)||^{1/2}
         gamma_rc = self.consensus * (
             -(n - 1) * jnp.asarray(gn.k_ij) * S
@@ -630,7 +628,6 @@ class FormationNFTSM:
         }
 
         def next_state(u_applied: Array) -> FormationState:
-            hist = history_push(z.history, S)
             K3 = (gn.p / gn.q) * jnp.asarray(gn.beta) * abs_pow(V_rel, gn.p / gn.q - 1.0)
             W_dot = (
                 self.fuzzy
