@@ -34,8 +34,10 @@ from typing import Any
 
 import jax
 
-from fixedtime.analysis import montecarlo as mc
-from fixedtime.settings import parse_assignments
+from fixedtime.batch import BATCH, prepare_trial, run_montecarlo
+from fixedtime.batch.executors import _worker_env
+from fixedtime.batch.simulate import simulate_lanes
+from fixedtime.settings import DEFAULT_CHUNK, parse_assignments
 from fixedtime.sim.loop import simulate
 
 
@@ -62,7 +64,7 @@ def timed(fn: Callable[[], Any]) -> tuple[float, Any]:
 
 
 def prepare_all(args: argparse.Namespace, overrides: dict, n: int) -> list:
-    return [mc.prepare_trial(args.scenario, args.controller, overrides, 0, i)[2] for i in range(n)]
+    return [prepare_trial(args.scenario, args.controller, overrides, 0, i)[2] for i in range(n)]
 
 
 def one_at_a_time(exps: list) -> None:
@@ -71,7 +73,7 @@ def one_at_a_time(exps: list) -> None:
 
 
 def batched(exps: list, batch: int) -> None:
-    mc.simulate_lanes([e.loop for e in exps], [e.x0 for e in exps], exps[0].config, batch)
+    simulate_lanes([e.loop for e in exps], [e.x0 for e in exps], exps[0].config, batch)
 
 
 def dask_child(args: argparse.Namespace, overrides: dict) -> None:
@@ -79,7 +81,7 @@ def dask_child(args: argparse.Namespace, overrides: dict) -> None:
     out = args.out_root / f"workers-{args.dask_workers}"
     shutil.rmtree(out, ignore_errors=True)
     wall, res = timed(
-        lambda: mc.run_montecarlo(
+        lambda: run_montecarlo(
             args.scenario,
             args.trials,
             controller=args.controller,
@@ -105,7 +107,7 @@ def one_core_child(args: argparse.Namespace, overrides: dict) -> None:
 def one_core_run() -> float:
     """Wall of simulate_lanes in a child pinned to one core, as a LocalCluster worker."""
     cmd = [sys.executable, __file__, *sys.argv[1:], "--one-core"]
-    env = {**os.environ, **mc._worker_env()}
+    env = {**os.environ, **_worker_env()}
     core = min(os.sched_getaffinity(0))
     proc = subprocess.run(
         cmd, env=env, stdout=subprocess.PIPE, text=True, check=True,
@@ -131,8 +133,8 @@ def main() -> None:
     ap.add_argument("--controller", default=None)
     ap.add_argument("--trials", type=int, default=1000)
     ap.add_argument("--single", type=int, default=50, help="trials timed one at a time")
-    ap.add_argument("--chunk", type=int, default=mc.DEFAULT_CHUNK)
-    ap.add_argument("--batch", type=int, default=mc.BATCH)
+    ap.add_argument("--chunk", type=int, default=DEFAULT_CHUNK)
+    ap.add_argument("--batch", type=int, default=BATCH)
     ap.add_argument("--set", dest="set_", action="append", default=[], help="KEY=VALUE")
     ap.add_argument("--out", type=Path, default=None, help="keep the stores here")
     ap.add_argument("--dask-workers", type=int, default=None, help=argparse.SUPPRESS)

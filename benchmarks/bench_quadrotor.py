@@ -22,7 +22,7 @@ import time
 import jax
 import numpy as np
 
-from fixedtime.analysis.montecarlo import trial_sample
+from fixedtime.batch import trial_sample
 from fixedtime.core.pytree import stack
 from fixedtime.scenarios.registry import get_scenario, prepare, resolve
 from fixedtime.sim.loop import simulate, simulate_batch

@@ -26,7 +26,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from fixedtime.analysis.montecarlo import trial_sample
+from fixedtime.batch import trial_sample
 from fixedtime.core.pytree import pytree_dataclass, replace, stack
 from fixedtime.scenarios.registry import get_scenario, prepare, resolve
 from fixedtime.sim.loop import simulate, simulate_batch

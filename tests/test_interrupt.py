@@ -15,8 +15,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fixedtime.analysis import montecarlo as mc
-from test_montecarlo import PLUGIN, SYNC, arrays, assert_same_arrays
+from batch_support import PLUGIN, SYNC, arrays, assert_same_arrays
+from fixedtime import batch as mc
+from fixedtime.batch.plans import _load_plugins
 
 FIG2 = "arm-admittance/fig2"
 CLI = [sys.executable, "-c", "from fixedtime.cli import app; app()"]
@@ -130,7 +131,7 @@ def _mc_args(plugin: Path, out: Path, scheduler: list[str]) -> list[str]:
 def plugin(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("plugin") / "mc_scenarios.py"
     path.write_text(PLUGIN)
-    mc._load_plugins([str(path.resolve())])
+    _load_plugins([str(path.resolve())])
     return path.resolve()
 
 

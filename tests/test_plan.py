@@ -139,7 +139,7 @@ def _short() -> list[str]:
 
 
 def test_montecarlo_plan_matches_the_store_and_counts_pending(tmp_path):
-    from fixedtime.analysis import montecarlo as mc
+    from fixedtime import batch as mc
 
     dry = tmp_path / "dry"
     args = ["montecarlo", FIG2, "--trials", "4", "--chunk", "2", "--batch", "2", *_short()]
@@ -161,7 +161,7 @@ def test_montecarlo_plan_matches_the_store_and_counts_pending(tmp_path):
 
 
 def test_montecarlo_too_big_is_refused_before_the_store(tmp_path):
-    from fixedtime.analysis import montecarlo as mc
+    from fixedtime import batch as mc
 
     out = tmp_path / "huge"
     with pytest.raises(P.MemoryLimitError, match="--chunk"):

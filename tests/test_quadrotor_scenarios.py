@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from fixedtime.analysis.montecarlo import trial_sample
+from fixedtime.batch import trial_sample
 from fixedtime.disturbances.quadrotor import QuadrotorFig3Disturbance, translational_bound
 from fixedtime.runner import scenario_metrics, simulate_experiment
 from fixedtime.scenarios.quadrotor import mean_square_errors

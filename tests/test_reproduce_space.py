@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fixedtime.analysis.montecarlo import open_trials
+from fixedtime.batch import open_trials
 from fixedtime.report.reproduce import REPRODUCTIONS
 
 pytestmark = pytest.mark.slow

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from fixedtime.analysis.montecarlo import trial_sample
+from fixedtime.batch import trial_sample
 from fixedtime.disturbances.space import (
     dropped_amplitude,
     kept_terms,

@@ -94,7 +94,7 @@ def montecarlo(
     as_json: PlanJsonOpt = False,
 ) -> None:
     """Monte Carlo trials of a scenario (sampled by its perturbation model), on Dask."""
-    from fixedtime.analysis import montecarlo as mc
+    from fixedtime import batch as mc
     from fixedtime.scenarios.registry import get_scenario, load_builtin, load_plugin
 
     try:
@@ -131,11 +131,13 @@ def montecarlo(
 
 
 def _replay(mc, scenario_id, controller, seed, batch, overrides, out, trial, trials) -> None:
+    from fixedtime.sim.results import to_jsonable
+
     manifest = mc.load_manifest(out)
     if manifest is not None:
         made = manifest["arguments"]
         given = {"scenario": scenario_id, "controller": controller, "seed": seed, "batch": batch}
-        given["overrides"] = mc.to_jsonable(overrides)
+        given["overrides"] = to_jsonable(overrides)
         diff = [k for k, v in given.items() if made.get(k) != v]
         if diff:
             _fail(f"{out} was made with other {', '.join(diff)}: replay with its arguments")
@@ -193,7 +195,7 @@ def sweep(
     as_json: PlanJsonOpt = False,
 ) -> None:
     """A parameter sweep: one trial per grid point, batched, on Dask, resumable."""
-    from fixedtime.analysis import montecarlo as mc
+    from fixedtime import batch as mc
     from fixedtime.scenarios.registry import get_scenario, load_builtin
 
     try:

@@ -149,7 +149,7 @@ class Runs:
         """The trials of ``run_montecarlo(scenario_id, n_trials, out_dir=out_dir, **kwargs)``,
         loaded into memory; replay reads the saved store if it is complete and made with
         the same arguments."""
-        from fixedtime.analysis.montecarlo import run_montecarlo
+        from fixedtime.batch import run_montecarlo
 
         out, label = Path(out_dir), _label(Path(out_dir))
         if self.mode != "simulate":
@@ -174,8 +174,8 @@ class Runs:
         self, scenario_id: str, n_trials: int, out_dir: Path, **kwargs: Any
     ) -> xr.Dataset:
         """The saved store of a finished Monte Carlo run with these arguments."""
-        from fixedtime.analysis import montecarlo as mc
-        from fixedtime.settings import SettingError
+        from fixedtime import batch as mc
+        from fixedtime.settings import DEFAULT_CHUNK, SettingError
 
         manifest = mc.load_manifest(out_dir)
         if manifest is None or not (out_dir / mc.STORE).exists():
@@ -186,7 +186,7 @@ class Runs:
             kwargs.get("controller") or scenario.default_controller,
             int(n_trials),
             int(kwargs.get("seed", 0)),
-            int(kwargs.get("chunk", mc.DEFAULT_CHUNK)),
+            int(kwargs.get("chunk", DEFAULT_CHUNK)),
             int(kwargs.get("batch", mc.BATCH)),
             dict(kwargs.get("overrides") or {}),
             model=kwargs.get("model", "sample"),

@@ -623,8 +623,8 @@ def _document(
         f"{MC_TRIALS} trials, root seed 0: the plant's eight masses M_i (1 + 0.1 N(0, 1)) "
         "(the controller keeps 0.9 x Table 1), the disturbance factor 2 N(0, 1) - 1 per "
         "trial, phi_d truncated to the terms with 6^r dt <= pi (r = 0..4 at dt = 1 ms; the "
-        "dropped terms are bounded by 2.7e-3 in amplitude). Run by analysis.montecarlo."
-        "run_montecarlo (synchronous scheduler, one vmap program of 15 lanes). The same run: "
+        "dropped terms are bounded by 2.7e-3 in amplitude). Run by batch.run_montecarlo"
+        " (synchronous scheduler, one vmap program of 15 lanes). The same run: "
         "fixedtime montecarlo space-manipulator/montecarlo --trials 30. 'Input large at "
         "first' is the paper's sentence about Fig. 14 and is decided on these trials."
     )

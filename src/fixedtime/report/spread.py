@@ -40,7 +40,7 @@ def spread_trials(
     """``n_trials`` trials of every spec, as one ``{name: TrialRun}`` per trial. With a
     :class:`~fixedtime.report.runs.Runs` provider the stores are simulated, resumed or
     (``fixedtime report``) only read, as its mode says."""
-    from fixedtime.analysis import montecarlo as mc
+    from fixedtime import batch as mc
     from fixedtime.scenarios.registry import get_scenario, resolve
 
     per_name: dict[str, list[TrialRun]] = {}

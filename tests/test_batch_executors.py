@@ -1,0 +1,86 @@
+"""batch.executors: a chunk that raises is counted as errored; a real run on a 1-worker
+LocalCluster killed with SIGKILL resumes to the numbers of an uninterrupted one."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pandas as pd
+import pytest
+
+from batch_support import SYNC, arrays, assert_same_arrays, write_plugin
+from fixedtime import batch as mc
+from fixedtime.scenarios.registry import get_scenario
+
+
+@pytest.fixture(scope="module")
+def plugin(tmp_path_factory) -> str:
+    return write_plugin(tmp_path_factory)
+
+
+def test_erroring_chunk_counted(plugin, tmp_path):
+    res = mc.run_montecarlo("test-mc/broken", 6, chunk=2, out_dir=tmp_path / "e", **SYNC)
+    scenario = get_scenario("test-mc/broken")
+    bad = set()
+    for i in range(6):
+        try:
+            mc.trial_sample(scenario, {}, 0, i)
+        except ValueError:
+            bad.add(i // 2)
+    assert 0 < len(bad) < 3
+    c = res.counts
+    assert c["errored"] == 2 * len(bad) and c["completed"] == 6 - 2 * len(bad)
+    assert c["requested"] == c["completed"] + c["diverged"] + c["errored"]
+    assert {e["chunk"] for e in res.manifest["errored"]} == bad
+    assert all(e["error"] == "ValueError: broken trial" for e in res.manifest["errored"])
+    assert res.manifest["status"] == "errors"
+    metrics = pd.read_csv(res.out_dir / "metrics.csv")
+    assert len(metrics) == 6 and (metrics["exit_status"] == "errored").sum() == 2 * len(bad)
+
+
+@pytest.mark.slow  # a LocalCluster start-up; the synchronous resume runs by default
+def test_sigkill_then_resume_on_local_cluster(plugin, tmp_path):
+    """A real run (CLI, 1-worker LocalCluster) killed with SIGKILL, then resumed."""
+    out = tmp_path / "killed"
+    code = textwrap.dedent(
+        f"""
+        import typer
+        from fixedtime.cli_montecarlo import register
+        app = typer.Typer()
+        app.callback()(lambda: None)
+        register(app)
+        if __name__ == "__main__":
+            app(["montecarlo", "test-mc/slow", "--trials", "12", "--chunk", "2",
+                 "--workers", "1", "--set", "t_final=0.3", "--set", "output_dt=0.01",
+                 "--plugin", {plugin!r}, "--out", {str(out)!r}, "--no-progress"])
+        """
+    )
+    script = tmp_path / "run_mc.py"
+    script.write_text(code)
+    proc = subprocess.Popen([sys.executable, str(script)], start_new_session=True)
+    deadline = time.time() + 90
+    try:
+        while time.time() < deadline:
+            m = mc.load_manifest(out)
+            if m is not None and m["chunks_done"]:
+                break
+            assert proc.poll() is None, "the run ended before it could be killed"
+            time.sleep(0.05)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    killed = mc.load_manifest(out)
+    assert 1 <= len(killed["chunks_done"]) < 6, killed["chunks_done"]
+    args = {"chunk": 2, "plugins": [plugin], **SYNC}
+    resumed = mc.run_montecarlo("test-mc/slow", 12, out_dir=out, **args)
+    assert resumed.manifest["counts"]["completed"] == 12
+    fresh = mc.run_montecarlo("test-mc/slow", 12, out_dir=tmp_path / "fresh", **args)
+    assert_same_arrays(arrays(out), arrays(fresh.out_dir))
+    pd.testing.assert_frame_equal(
+        pd.read_csv(out / "metrics.csv"), pd.read_csv(fresh.out_dir / "metrics.csv")
+    )
