@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import fixedtime  # noqa: F401
-from fixedtime.core.linalg import inv2, matvec, solve2, solve_spd, solve_spd_cholesky
+from fixedtime.core.linalg import inner, inv2, matmul, matvec, solve2, solve_spd, solve_spd_cholesky
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 7, 12])
@@ -50,3 +50,15 @@ def test_matvec_equals_the_matrix_product(n):
     want = (A @ v[..., None])[..., 0]
     np.testing.assert_allclose(np.asarray(jax.jit(matvec)(A, v)), want, rtol=1e-14, atol=1e-15)
     np.testing.assert_allclose(np.asarray(matvec(A[0], v[0])), want[0], rtol=1e-14, atol=1e-15)
+
+
+@pytest.mark.parametrize(("m", "k", "n"), [(1, 1, 1), (3, 3, 3), (4, 4, 4), (3, 2, 5)])
+def test_matmul_and_inner_equal_numpy(m, k, n):
+    """Batched and not, rectangular too: A @ B and a . b to rounding."""
+    rng = np.random.default_rng(m * 100 + k * 10 + n)
+    A, B = rng.normal(size=(5, m, k)), rng.normal(size=(5, k, n))
+    tol = dict(rtol=1e-13, atol=1e-14)
+    np.testing.assert_allclose(np.asarray(jax.jit(matmul)(A, B)), A @ B, **tol)
+    np.testing.assert_allclose(np.asarray(matmul(A[0], B[0])), A[0] @ B[0], **tol)
+    a, b = A[..., 0], rng.normal(size=(5, m))
+    np.testing.assert_allclose(np.asarray(jax.jit(inner)(a, b)), np.sum(a * b, -1), **tol)

@@ -52,6 +52,7 @@ from jax.typing import ArrayLike
 from fixedtime.core import se3
 from fixedtime.core.blocks import SignalInfo
 from fixedtime.core.functions import abs_pow, sig
+from fixedtime.core.linalg import matvec
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import ParameterError, in_open, positive, require
 from fixedtime.observers.fuzzy import FuzzySystem
@@ -542,7 +543,7 @@ class FormationNFTSM:
 
     def _xi_mul(self, a: Array) -> Array:
         """Xi a = [J a_w; m a_v]."""
-        return jnp.concatenate([jnp.asarray(self.J) @ a[:3], self.m * a[3:]])
+        return jnp.concatenate([matvec(jnp.asarray(self.J), a[:3]), self.m * a[3:]])
 
     def surface(self, eta: Array, V_rel: Array) -> Array:
         """S = eta + alpha [eta]^{g/h} + beta [V_tilde]^{p/q} (eq. 36); any leading axes."""
@@ -556,7 +557,7 @@ class FormationNFTSM:
     def sliding_equivalent(self, eta: Array, V_rel: Array) -> Array:
         """-Xi K_beta (I + K_alpha |eta|^{g/h-1}) G(eta) [V_tilde]^{2-p/q} (eq. 51)."""
         gn = self.gains
-        a = se3.G(eta) @ sig(V_rel, 2.0 - gn.p / gn.q)
+        a = matvec(se3.G(eta), sig(V_rel, 2.0 - gn.p / gn.q))
         a = gn.K_beta() * (1.0 + gn.K_alpha() * abs_pow(eta, gn.g / gn.h - 1.0)) * a
         return -self._xi_mul(a)
 
@@ -567,9 +568,9 @@ class FormationNFTSM:
         [-omega x J omega; -m omega x v] (its -v x m v row term is zero exactly)."""
         J = jnp.asarray(self.J)
         w, v = V[:3], V[3:]
-        coad = jnp.concatenate([-jnp.cross(w, J @ w), -self.m * jnp.cross(w, v)])
+        coad = jnp.concatenate([-jnp.cross(w, matvec(J, w)), -self.m * jnp.cross(w, v)])
         AdV = se3.Ad_inv(chi_rel)
-        rel = se3.ad(V_rel) @ (AdV @ V_o) - AdV @ V_o_dot
+        rel = matvec(se3.ad(V_rel), matvec(AdV, V_o)) - matvec(AdV, V_o_dot)
         XiH = coad + self._xi_mul(rel)
         f = gravity_wrench(chi[:3, 3], chi[:3, :3], J, self.m, self.gravity)
         return -f - XiH
@@ -594,7 +595,7 @@ class FormationNFTSM:
         )
         gamma_eq = eq + ff
         xi = jax.vmap(self.fls.basis)(S)  # (n, M)
-        fls = self.fuzzy * jnp.einsum("iam,im->ia", z.W, xi)
+        fls = self.fuzzy * jnp.sum(z.W * xi[:, None, :], axis=-1)
         lam = (jnp.linalg.norm(fls, axis=-1) <= gn.F_M).astype(S.dtype)[:, None]
         gamma_sc = (
             -jnp.asarray(gn.K1) * S
@@ -609,7 +610,7 @@ class FormationNFTSM:
         nd = jnp.sqrt(jnp.sqrt(jnp.sum(Sd * Sd, axis=-1)))  # ||S_j(t - T_ij)||^{1/2}
         gamma_rc = self.consensus * (
             -(n - 1) * jnp.asarray(gn.k_ij) * S
-            + jnp.asarray(gn.k_j1) * jnp.einsum("ij,ija->ia", o, Sd)
+            + jnp.asarray(gn.k_j1) * jnp.sum(o[..., None] * Sd, axis=1)
             - jnp.asarray(gn.k_j2) * jnp.sign(S) * jnp.sum(o * nd, axis=-1)[:, None]
         )
         u = gamma_eq + gamma_sc + gamma_rc

@@ -85,6 +85,27 @@ def matvec(A: Array, v: Array) -> Array:
     return out
 
 
+def matmul(A: Array, B: Array) -> Array:
+    """A B for small matrices (any leading axes), as element-wise products summed over the
+    inner index: batched 3x3 and 4x4 ``@`` run as separate dot kernels on XLA CPU (one
+    4x4 product of the formation's measure cost 66 us a step at 64 lanes)."""
+    A, B = jnp.asarray(A), jnp.asarray(B)
+    out = A[..., :, 0, None] * B[..., None, 0, :]
+    for k in range(1, A.shape[-1]):
+        out = out + A[..., :, k, None] * B[..., None, k, :]
+    return out
+
+
+def inner(a: Array, b: Array) -> Array:
+    """a . b over the last axis of small vectors, summed in index order (fuses, as
+    :func:`matvec`)."""
+    a, b = jnp.asarray(a), jnp.asarray(b)
+    out = a[..., 0] * b[..., 0]
+    for k in range(1, a.shape[-1]):
+        out = out + a[..., k] * b[..., k]
+    return out
+
+
 def solve2(A: Array, b: Array) -> Array:
     """Solve a general 2x2 system by Cramer's rule."""
     det = A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] * A[..., 1, 0]

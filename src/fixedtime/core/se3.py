@@ -28,6 +28,8 @@ import numpy as np
 from jax import Array
 from jax.typing import ArrayLike
 
+from fixedtime.core.linalg import inner, matmul, matvec
+
 __all__ = [
     "A_matrix",
     "Ad",
@@ -138,7 +140,7 @@ def inverse(X: ArrayLike) -> Array:
     """chi^-1 = [[C^T, -C^T R], [0, 1]]."""
     X = jnp.asarray(X)
     Ct = X[:3, :3].T
-    return matrix(Ct, -Ct @ X[:3, 3])
+    return matrix(Ct, -matvec(Ct, X[:3, 3]))
 
 
 def compose(X: ArrayLike, Y: ArrayLike) -> Array:
@@ -204,7 +206,7 @@ def Ad_inv(X: ArrayLike) -> Array:
     C, R = X[:3, :3], X[:3, 3]
     Ct = C.T
     Z = jnp.zeros((3, 3), dtype=Ct.dtype)
-    return jnp.block([[Ct, Z], [-Ct @ hat3(R), Ct]])
+    return jnp.block([[Ct, Z], [-matmul(Ct, hat3(R)), Ct]])
 
 
 def ad(V: ArrayLike) -> Array:
@@ -294,7 +296,7 @@ def S_matrix(Phi: ArrayLike) -> Array:
     Phi = jnp.asarray(Phi)
     a, b, _, _, _ = _coefficients(_norm(Phi))
     K = hat3(Phi)
-    return jnp.eye(3) + a * K + b * (K @ K)
+    return jnp.eye(3) + a * K + b * matmul(K, K)
 
 
 def S_inv(Phi: ArrayLike) -> Array:
@@ -307,7 +309,7 @@ def A_matrix(Phi: ArrayLike) -> Array:
     Phi = jnp.asarray(Phi)
     _, _, k1, _, _ = _coefficients(_norm(Phi))
     K = hat3(Phi)
-    return jnp.eye(3) + 0.5 * K + k1 * (K @ K)
+    return jnp.eye(3) + 0.5 * K + k1 * matmul(K, K)
 
 
 def T_matrix(Phi: ArrayLike, phi: ArrayLike) -> Array:
@@ -320,12 +322,13 @@ def T_matrix(Phi: ArrayLike, phi: ArrayLike) -> Array:
     Phi, phi = jnp.asarray(Phi), jnp.asarray(phi)
     a, b, k1, k2, k3 = _coefficients(_norm(Phi))
     K = hat3(Phi)
-    S = jnp.eye(3) + a * K + b * (K @ K)
-    A = jnp.eye(3) + 0.5 * K + k1 * (K @ K)
-    Sphi = S @ phi
-    dot = Phi @ phi
+    KK = matmul(K, K)
+    S = jnp.eye(3) + a * K + b * KK
+    A = jnp.eye(3) + 0.5 * K + k1 * KK
+    Sphi = matvec(S, phi)
+    dot = inner(Phi, phi)
     return (
-        0.5 * hat3(Sphi) @ A
+        0.5 * matmul(hat3(Sphi), A)
         + k1 * (jnp.outer(Phi, phi) + dot * A)
         - k2 * jnp.outer(Sphi, Phi)
         + k3 * dot * jnp.outer(Phi, Phi)

@@ -52,7 +52,7 @@ from jax import Array
 
 from fixedtime.core.blocks import SignalInfo
 from fixedtime.core.fusion import computed_once
-from fixedtime.core.linalg import matvec, solve_spd
+from fixedtime.core.linalg import matmul, matvec, solve_spd
 from fixedtime.core.pytree import pytree_dataclass, replace, static_field
 from fixedtime.core.validate import length, positive, require
 
@@ -190,11 +190,6 @@ def _inertia_tensors(p: SpaceManipulatorParams) -> Array:
     return jnp.stack(rows, -2)
 
 
-def _mm(A: Array, B: Array) -> Array:
-    """Batched 3 x 3 (or 3 x n) product as element-wise sums (fuses on XLA CPU)."""
-    return sum(A[..., :, k, None] * B[..., None, k, :] for k in range(3))
-
-
 class Kinematics(NamedTuple):
     """Link kinematics in the base frame B (origin at the base COM), eq. 3-5."""
 
@@ -219,7 +214,7 @@ def _chain(p: SpaceManipulatorParams, q: Array) -> tuple[Array, Array, Array, Ar
     E = jnp.eye(3) + s * K + (1.0 - c) * (axes[:, :, None] * axes[:, None, :] - jnp.eye(3))
     Rs = [E[0]]
     for i in range(1, N_JOINTS):
-        Rs.append(_mm(Rs[-1], E[i]))
+        Rs.append(matmul(Rs[-1], E[i]))
     R = jnp.stack(Rs)  # (7, 3, 3) R_Bi, i = 1..7
     axis = jnp.concatenate([axes[:1], matvec(R[:-1], axes[1:])])  # z_i = R_B(i-1) axis_i
     to_com = matvec(R, a)  # R_Bi a_i
@@ -264,7 +259,7 @@ def inertia_blocks(p: SpaceManipulatorParams, q: Array) -> InertiaBlocks:
     """M_g, M_g r_bg, H_omega, J_Tomega, H_omegaphi (eq. 6) and H_m, summed over bodies."""
     k = forward_kinematics(p, q)
     m = jnp.asarray(p.masses, dtype=jnp.float64)
-    I_B = _mm(_mm(k.R, _inertia_tensors(p)), jnp.swapaxes(k.R, 1, 2))  # inertias in B
+    I_B = matmul(matmul(k.R, _inertia_tensors(p)), jnp.swapaxes(k.R, 1, 2))  # inertias in B
     cx = _skew(k.com)
     # sums over bodies as contractions (dot_general): XLA CPU then computes each once
     # instead of re-deriving them inside every consumer's loop
@@ -318,10 +313,10 @@ def _schur_blocks(blk: InertiaBlocks) -> tuple[Array, Array]:
     H = H_m - J_Tomega^T J_Tomega / M_g - Htil^T I_c^-1 Htil.
     """
     rx = _skew(blk.h / blk.M_g)
-    I_c = blk.H_w + blk.M_g * _mm(rx, rx)
-    Htil = blk.H_wphi - _mm(rx, blk.J_Tw)
-    K_w = _mm(_inv3(I_c), Htil)  # omega_B = -K_w qdot
-    K_v = blk.J_Tw / blk.M_g + _mm(rx, K_w)  # v_B = -K_v qdot
+    I_c = blk.H_w + blk.M_g * matmul(rx, rx)
+    Htil = blk.H_wphi - matmul(rx, blk.J_Tw)
+    K_w = matmul(_inv3(I_c), Htil)  # omega_B = -K_w qdot
+    K_v = blk.J_Tw / blk.M_g + matmul(rx, K_w)  # v_B = -K_v qdot
     H = blk.H_m - blk.J_Tw.T @ blk.J_Tw / blk.M_g - Htil.T @ K_w
     return 0.5 * (H + H.T), jnp.concatenate([K_v, K_w])
 
@@ -342,7 +337,7 @@ def system_kinetic_energy(p: SpaceManipulatorParams, q: Array, nu: Array) -> Arr
     nu^T M(q) nu / 2, and qdot^T H qdot / 2 (eq. 8) at the zero-momentum base twist."""
     k = forward_kinematics(p, q)
     m = jnp.asarray(p.masses, dtype=jnp.float64)
-    I_B = _mm(_mm(k.R, _inertia_tensors(p)), jnp.swapaxes(k.R, 1, 2))
+    I_B = matmul(matmul(k.R, _inertia_tensors(p)), jnp.swapaxes(k.R, 1, 2))
     v = nu[:3] + jnp.cross(nu[3:6], k.com) + k.J_T @ nu[6:]
     w = nu[3:6] + k.J_W @ nu[6:]
     return 0.5 * (jnp.sum(m * jnp.sum(v * v, -1)) + jnp.einsum("ia,iab,ib->", w, I_B, w))
@@ -477,9 +472,9 @@ def _spatial(p: SpaceManipulatorParams, q: Array) -> _Spatial:
     com = jnp.concatenate([jnp.zeros((1, 3)), com_arm])  # c_0 = 0 .. c_7
     m = jnp.asarray(p.masses, dtype=jnp.float64)
     I_c = _inertia_tensors(p)
-    I_B = jnp.concatenate([I_c[:1], _mm(_mm(R, I_c[1:]), jnp.swapaxes(R, 1, 2))])
+    I_B = jnp.concatenate([I_c[:1], matmul(matmul(R, I_c[1:]), jnp.swapaxes(R, 1, 2))])
     cx = _skew(com)
-    I_O = I_B - m[:, None, None] * _mm(cx, cx)  # parallel axis theorem
+    I_O = I_B - m[:, None, None] * matmul(cx, cx)  # parallel axis theorem
     return _Spatial(m, m[:, None] * com, I_O, z, _cross(rho, z))
 
 

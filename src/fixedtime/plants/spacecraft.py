@@ -59,7 +59,7 @@ from jax.typing import ArrayLike
 
 from fixedtime.core import se3
 from fixedtime.core.blocks import SignalInfo, Signals
-from fixedtime.core.linalg import inv3
+from fixedtime.core.linalg import inner, inv3, matmul, matvec
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import ParameterError, length, nonnegative, positive, require
 
@@ -143,7 +143,7 @@ def j2_acceleration(R: ArrayLike, g: Gravity) -> Array:
     """a_J2 in the inertial frame (eq. 8 divided by m, before C^T), m/s^2:
     -(3 J2 mu Re^2 / (2 r^5)) [x (1 - 5 z^2/r^2), y (1 - 5 z^2/r^2), z (3 - 5 z^2/r^2)]."""
     R = jnp.asarray(R)
-    r2 = R @ R
+    r2 = inner(R, R)
     r = jnp.sqrt(r2)
     k = 5.0 * R[2] ** 2 / r2
     c = -1.5 * g.j2 * g.mu * g.r_e**2 / r**5
@@ -153,19 +153,19 @@ def j2_acceleration(R: ArrayLike, g: Gravity) -> Array:
 def gravity_wrench(R: ArrayLike, C: ArrayLike, J: ArrayLike, m: ArrayLike, g: Gravity) -> Array:
     """f(Xi) = [M_g; f_g] in the body frame (eq. 6-9), N m and N."""
     R, C, J = jnp.asarray(R), jnp.asarray(C), jnp.asarray(J)
-    Rb = C.T @ R
-    r2 = R @ R  # from R, not R_b: exactly independent of the attitude
+    Rb = matvec(C.T, R)
+    r2 = inner(R, R)  # from R, not R_b: exactly independent of the attitude
     r = jnp.sqrt(r2)
     mu = g.mu
     f = -m * mu / (r2 * r) * Rb
     torque = jnp.zeros(3)
     if g.extended_body:
         J1 = 0.5 * jnp.trace(J) * jnp.eye(3) + J
-        f = f - 3.0 * mu / r**5 * (J1 @ Rb) + 7.5 * mu * (Rb @ J @ Rb) / r**7 * Rb
+        f = f - 3.0 * mu / r**5 * matvec(J1, Rb) + 7.5 * mu * inner(Rb, matvec(J, Rb)) / r**7 * Rb
     if g.include_j2:
-        f = f + m * (C.T @ j2_acceleration(R, g))
+        f = f + m * matvec(C.T, j2_acceleration(R, g))
     if g.gravity_gradient:
-        torque = 3.0 * mu / r**5 * jnp.cross(Rb, J @ Rb)
+        torque = 3.0 * mu / r**5 * jnp.cross(Rb, matvec(J, Rb))
     return jnp.concatenate([torque, f])
 
 
@@ -201,7 +201,7 @@ class BodyState(NamedTuple):
     @property
     def v(self) -> Array:
         """Body translational velocity C^T v_I, m/s (eq. 1)."""
-        return self.C.T @ self.v_I
+        return matvec(self.C.T, self.v_I)
 
     @property
     def V(self) -> Array:
@@ -229,8 +229,8 @@ def body_state(C: ArrayLike, R: ArrayLike, V: ArrayLike) -> Array:
 def _quat_rate(q: Array, omega: Array, gain: ArrayLike) -> Array:
     """q' = q (x) (0, omega) / 2 + gain (1 - |q|^2) q (the second term is zero on |q| = 1)."""
     w, u = q[0], q[1:]
-    dq = 0.5 * jnp.concatenate([(-u @ omega)[None], w * omega + jnp.cross(u, omega)])
-    return dq + gain * (1.0 - q @ q) * q
+    dq = 0.5 * jnp.concatenate([(-inner(u, omega))[None], w * omega + jnp.cross(u, omega)])
+    return dq + gain * (1.0 - inner(q, q)) * q
 
 
 def body_dynamics(
@@ -254,8 +254,8 @@ def body_dynamics(
     J = jnp.asarray(J)
     C = s.C
     f = gravity_wrench(s.R, C, J, m, g) + jnp.asarray(wrench)
-    omega_dot = inv3(J) @ (f[:3] - jnp.cross(s.omega, J @ s.omega))
-    vI_dot = C @ f[3:] / m
+    omega_dot = matvec(inv3(J), f[:3] - jnp.cross(s.omega, matvec(J, s.omega)))
+    vI_dot = matvec(C, f[3:]) / m
     return jnp.concatenate([s.v_I, _quat_rate(s.q, s.omega, quat_gain), omega_dot, vI_dot])
 
 
@@ -394,9 +394,9 @@ class VirtualLeader:
         C (omega x v) for ``"printed"`` (constant body velocity)."""
         s = split_body(x)
         if self.model == "printed":
-            return s.C @ jnp.cross(s.omega, s.v)
+            return matvec(s.C, jnp.cross(s.omega, s.v))
         R = s.R
-        a = -self.gravity.mu * R / (R @ R) ** 1.5
+        a = -self.gravity.mu * R / inner(R, R) ** 1.5
         if self.model == "j2":
             a = a + j2_acceleration(R, self.gravity)
         return a
@@ -408,7 +408,7 @@ class VirtualLeader:
         s = split_body(x)
         if self.model == "printed":
             return jnp.zeros(6)
-        lin = -jnp.cross(s.omega, s.v) + s.C.T @ self.acceleration(x)
+        lin = -jnp.cross(s.omega, s.v) + matvec(s.C.T, self.acceleration(x))
         return jnp.concatenate([jnp.zeros(3), lin])
 
     def dynamics(self, x: ArrayLike, quat_gain: ArrayLike = 1.0) -> Array:
@@ -555,9 +555,9 @@ def relative_state(
     chi_o: Array, V_o: Array, chi_i: Array, V_i: Array, chi_d: Array
 ) -> RelativeState:
     """chi_i/o, eta_i and V_tilde_i (eq. 13-21) of a follower w.r.t. the leader."""
-    chi_rel = se3.inverse(chi_o) @ chi_i
-    eta = se3.log(se3.inverse(chi_d) @ chi_rel)
-    V_rel = V_i - se3.Ad_inv(chi_rel) @ V_o
+    chi_rel = matmul(se3.inverse(chi_o), chi_i)
+    eta = se3.log(matmul(se3.inverse(chi_d), chi_rel))
+    V_rel = V_i - matvec(se3.Ad_inv(chi_rel), V_o)
     return RelativeState(chi_rel, eta, V_rel)
 
 

@@ -48,7 +48,7 @@ import jax.numpy as jnp
 from jax import Array
 
 from fixedtime.core.blocks import SignalInfo
-from fixedtime.core.linalg import matvec
+from fixedtime.core.linalg import matmul, matvec
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import length, nonnegative, positive, require
 from fixedtime.plants import uvms_planar as planar
@@ -136,11 +136,6 @@ def small_sum(x: Array, axis: int) -> Array:
     return out
 
 
-def mm(A: Array, B: Array) -> Array:
-    """A @ B for small matrices, element-wise."""
-    return small_sum(A[:, :, None] * B[None, :, :], 1)
-
-
 def rotation(psi: Array) -> Array:
     """R_z(psi): {B} to {E} (yaw only; roll = pitch = 0, L32)."""
     c, s = jnp.cos(psi), jnp.sin(psi)
@@ -207,7 +202,7 @@ def jacobian(p: UvmsParams, q: Array) -> Array:
     q = _f(q)
     R = rotation(q[3])
     r_ee, J_arm = _arm_points(p, q[4:6])[2]
-    top = mm(R, jnp.concatenate([jnp.eye(3), _ez_cross(r_ee)[:, None], J_arm], 1))
+    top = matmul(R, jnp.concatenate([jnp.eye(3), _ez_cross(r_ee)[:, None], J_arm], 1))
     bottom = jnp.concatenate([jnp.zeros((3, 3)), jnp.eye(3)], 1)
     return jnp.concatenate([top, bottom], 0)
 
