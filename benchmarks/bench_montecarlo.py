@@ -35,7 +35,7 @@ from typing import Any
 import jax
 
 from fixedtime.batch import BATCH, prepare_trial, run_montecarlo
-from fixedtime.batch.executors import _worker_env
+from fixedtime.batch.ahead import worker_env
 from fixedtime.batch.simulate import simulate_lanes
 from fixedtime.settings import DEFAULT_CHUNK, parse_assignments
 from fixedtime.sim.loop import simulate
@@ -107,7 +107,7 @@ def one_core_child(args: argparse.Namespace, overrides: dict) -> None:
 def one_core_run() -> float:
     """Wall of simulate_lanes in a child pinned to one core, as a LocalCluster worker."""
     cmd = [sys.executable, __file__, *sys.argv[1:], "--one-core"]
-    env = {**os.environ, **_worker_env()}
+    env = {**os.environ, **worker_env()}
     core = min(os.sched_getaffinity(0))
     proc = subprocess.run(
         cmd, env=env, stdout=subprocess.PIPE, text=True, check=True,

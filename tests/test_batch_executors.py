@@ -13,7 +13,7 @@ import time
 import pandas as pd
 import pytest
 
-from batch_support import SYNC, arrays, assert_same_arrays, write_plugin
+from batch_support import FIG2, SYNC, arrays, assert_same_arrays, write_plugin
 from fixedtime import batch as mc
 from fixedtime.scenarios.registry import get_scenario
 
@@ -84,3 +84,47 @@ def test_sigkill_then_resume_on_local_cluster(plugin, tmp_path):
     pd.testing.assert_frame_equal(
         pd.read_csv(out / "metrics.csv"), pd.read_csv(fresh.out_dir / "metrics.csv")
     )
+
+
+def test_workers_get_one_device_whatever_this_process_has():
+    """The workers' XLA flags start from the user's, not from the device-count flag this
+    process added for itself (which had split each worker's batch over two devices)."""
+    import fixedtime
+    from fixedtime.batch.ahead import worker_env
+
+    env = worker_env()
+    assert env["FIXEDTIME_HOST_DEVICES"] == "1"
+    assert "xla_cpu_multi_thread_eigen=false" in env["XLA_FLAGS"]
+    if "xla_force_host_platform_device_count" not in fixedtime.USER_XLA_FLAGS:
+        assert "xla_force_host_platform_device_count" not in env["XLA_FLAGS"]
+
+
+@pytest.mark.slow  # a LocalCluster start-up and a compile on a fresh cache
+def test_cli_compiles_once_ahead_of_the_workers(tmp_path):
+    """The CLI driver takes the workers' XLA environment and compiles the program into
+    the persistent cache while they start; each worker then traces, waits for the flag
+    and loads it. The trials equal a synchronous in-process run, bit for bit."""
+    out = tmp_path / "ahead"
+    code = textwrap.dedent(
+        f"""
+        import typer
+        from fixedtime.cli_montecarlo import register
+        app = typer.Typer()
+        app.callback()(lambda: None)
+        register(app)
+        if __name__ == "__main__":
+            app(["montecarlo", "{FIG2}", "--trials", "16", "--chunk", "8", "--batch", "8",
+                 "--workers", "2", "--set", "t_final=0.3", "--set", "output_dt=0.01",
+                 "--out", {str(out)!r}, "--no-progress"])
+        """
+    )
+    script = tmp_path / "run_mc.py"
+    script.write_text(code)
+    env = {**os.environ, "FIXEDTIME_JAX_CACHE": str(tmp_path / "cache")}
+    subprocess.run([sys.executable, str(script)], env=env, check=True, timeout=600)
+    manifest = mc.load_manifest(out)
+    ahead = manifest["sessions"][-1]["compiled_ahead"]
+    assert "failed" not in ahead and ahead["wall_s"] > 0, ahead
+    assert all("trace and wait" in c["stages_s"] for c in manifest["chunks"].values())
+    ref = mc.run_montecarlo(FIG2, 16, chunk=8, batch=8, out_dir=tmp_path / "sync", **SYNC)
+    assert_same_arrays(arrays(out), arrays(ref.out_dir))

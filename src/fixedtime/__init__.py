@@ -23,7 +23,9 @@ def _host_devices() -> int:
 
 # One XLA host device per usable core, so that batched simulations (simulate_batch) are
 # split across the cores; XLA reads the flag when its CPU backend starts. A user's own
-# device-count flag wins.
+# device-count flag wins. USER_XLA_FLAGS keeps what the user gave (a Monte Carlo worker
+# starts from it, not from ours); a child process inherits it beside our XLA_FLAGS.
+USER_XLA_FLAGS = os.environ.setdefault("FIXEDTIME_USER_XLA_FLAGS", os.environ.get("XLA_FLAGS", ""))
 if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
     _n = _host_devices()
     if _n > 1:
@@ -41,4 +43,4 @@ _cache = os.environ.get(
 )
 if _cache:
     jax.config.update("jax_compilation_cache_dir", _cache)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.1)

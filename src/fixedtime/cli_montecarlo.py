@@ -95,8 +95,11 @@ def montecarlo(
 ) -> None:
     """Monte Carlo trials of a scenario (sampled by its perturbation model), on Dask."""
     from fixedtime import batch as mc
+    from fixedtime.batch.ahead import adopt_worker_env
     from fixedtime.scenarios.registry import get_scenario, load_builtin, load_plugin
 
+    if scheduler is None and trial is None:
+        adopt_worker_env()  # this process drives a LocalCluster (fixedtime.batch.ahead)
     try:
         load_builtin()
         for p in plugin or []:
@@ -196,8 +199,11 @@ def sweep(
 ) -> None:
     """A parameter sweep: one trial per grid point, batched, on Dask, resumable."""
     from fixedtime import batch as mc
+    from fixedtime.batch.ahead import adopt_worker_env
     from fixedtime.scenarios.registry import get_scenario, load_builtin
 
+    if scheduler is None:
+        adopt_worker_env()  # this process drives a LocalCluster (fixedtime.batch.ahead)
     try:
         load_builtin()
         points = parse_assignments(grid)

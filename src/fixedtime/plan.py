@@ -28,7 +28,7 @@ from fixedtime.sim.loop import SimConfig, initial_state, output_shapes, simulate
 from fixedtime.sim.results import to_dataset
 
 PROBE_STEPS = 256  # outer steps (dt, or control_dt in sampled mode) of the timed probe
-_TEMPLATE_SAMPLES = 3
+TEMPLATE_SAMPLES = 3
 
 
 @dataclass(frozen=True)
@@ -210,7 +210,7 @@ def layout(scenario: Scenario, values: Mapping[str, Any], exp: Experiment) -> La
     """The log's layout from ``output_shapes`` on a three-sample grid, assembled with
     :func:`~fixedtime.sim.results.to_dataset` and the scenario's ``derive`` hook."""
     loop, x0, _ = _first(exp)
-    cfg = short_config(exp.config, _TEMPLATE_SAMPLES)
+    cfg = short_config(exp.config, TEMPLATE_SAMPLES)
     shapes = output_shapes(loop, x0, cfg)
     zeros = jax.tree_util.tree_map(lambda s: np.zeros((1, *s.shape), s.dtype), shapes)
     out = zeros._replace(time=np.asarray(cfg.times()))

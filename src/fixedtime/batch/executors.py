@@ -22,6 +22,7 @@ from typing import Any
 import pandas as pd
 import xarray as xr
 
+from fixedtime.batch.ahead import trace_and_wait, worker_env
 from fixedtime.batch.plans import MonteCarloArgs, _load_plugins, check_config, prepare_trial
 from fixedtime.batch.simulate import chunk_metrics, derived_trials, trials_dataset
 from fixedtime.batch.store import write_chunk_files
@@ -45,6 +46,9 @@ class ChunkTask:
     # DIR when the worker shares the driver's files (this process, a LocalCluster): the
     # worker then writes and fsyncs its chunk itself and returns only the exit statuses
     out_dir: str | None = None
+    # the driver's flag file while it compiles the program ahead (fixedtime.batch.ahead):
+    # the worker traces the program, waits for the flag, then loads it from the cache
+    ahead_flag: str | None = None
 
 
 @dataclass(frozen=True)
@@ -103,6 +107,9 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
         samples.append(sample)
         values_all.append(values)
     lap("prepare")
+    if task.ahead_flag is not None:
+        trace_and_wait(exps[: a.batch], a.batch, task.config, Path(task.ahead_flag))
+        lap("trace and wait")
     trials = list(range(task.start, task.stop))
     ds = trials_dataset(exps, samples, trials, a.batch)
     lap("simulate")
@@ -153,15 +160,6 @@ _QUIET_WORKER = {
 }
 
 
-def _worker_env() -> dict[str, str]:
-    """One XLA device a worker (its batch is one program on its core) and no intra-op
-    threads: on a pinned core XLA's Eigen pool only time-slices with itself (measured:
-    2.8-3.0 -> 2.4 us a trial-step)."""
-    flags = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
-    user = os.environ.get("XLA_FLAGS", "")
-    return {"FIXEDTIME_HOST_DEVICES": "1", "XLA_FLAGS": f"{user} {flags}".strip()}
-
-
 @contextlib.contextmanager
 def _executor(workers: int, scheduler: str | None) -> Iterator[Executor]:
     """Yields ``run(tasks)`` iterating (task, result, exception) as tasks finish:
@@ -192,7 +190,7 @@ def _executor(workers: int, scheduler: str | None) -> Iterator[Executor]:
                 n_workers=workers,
                 threads_per_worker=1,
                 processes=True,
-                env=_worker_env(),
+                env=worker_env(),
                 dashboard_address=":0",
                 silence_logs=logging.CRITICAL,
             )

@@ -10,9 +10,12 @@ before it starts.
 
 from __future__ import annotations
 
+import contextlib
 import json
+import tempfile
 import time
-from collections.abc import Mapping, Sequence
+import uuid
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,6 +25,7 @@ import pandas as pd
 import xarray as xr
 
 from fixedtime.analysis.trials import summarize
+from fixedtime.batch.ahead import CompileAhead, has_worker_env
 from fixedtime.batch.executors import ChunkTask, _executor
 from fixedtime.batch.plans import (
     BATCH,
@@ -133,7 +137,7 @@ def _start(out: Path, args: MonteCarloArgs) -> tuple[dict, SimConfig]:
         "overrides": json.dumps(to_jsonable(dict(args.overrides))),
         "manifest": MANIFEST,
     }
-    create_store(out / STORE, _template(nominal, scenario, values), args, attrs)
+    create_store(out / STORE, _template(nominal, scenario, values, args.batch), args, attrs)
     manifest = update_counts(new_manifest(args, scenario, nominal.config), args.n_trials)
     save_manifest(out, manifest)
     return manifest, nominal.config
@@ -241,6 +245,33 @@ def run_montecarlo(
         grid=grid,
         model=model,
     )
+    abs_plugins = tuple(str(Path(p).resolve()) for p in plugins)
+    # a LocalCluster's program is compiled once, by this process on every core, from now
+    # on: beside the plan, the store and the workers' start (fixedtime.batch.ahead); the
+    # program is the same for every chunk (padded lanes), so chunk 0's first batch serves
+    ahead = None
+    if scheduler is None and has_worker_env():
+        _, _, _, nominal = prepare(args.scenario, args.controller, args.overrides)
+        first = ChunkTask(args, 0, *args.bounds(0), nominal.config, abs_plugins)
+        flag = Path(tempfile.gettempdir()) / f"fixedtime-compiling-{uuid.uuid4().hex}"
+        ahead = CompileAhead(first, flag)
+    with _removed(ahead):
+        return _run(
+            args, out_dir, workers, scheduler, abs_plugins, progress, max_chunks, check, ahead
+        )
+
+
+def _run(
+    args: MonteCarloArgs,
+    out_dir: str | Path,
+    workers: int,
+    scheduler: str | None,
+    abs_plugins: tuple[str, ...],
+    progress: bool,
+    max_chunks: int | None,
+    check: bool,
+    ahead: CompileAhead | None,
+) -> MonteCarloResult:
     if check:
         try:
             check_memory(plan(args, None, workers, scheduler, timed=False))
@@ -259,15 +290,15 @@ def run_montecarlo(
     ]
     if max_chunks is not None:
         todo = todo[:max_chunks]
-    abs_plugins = tuple(str(Path(p).resolve()) for p in plugins)
     # workers on this machine write their own chunks (the driver only keeps the manifest);
     # behind a scheduler address they may not share our files, so the driver writes
     shared = str(out.resolve()) if scheduler is None or scheduler == "synchronous" else None
-    tasks = [ChunkTask(args, i, *args.bounds(i), config, abs_plugins, shared) for i in todo]
+    flag = None if ahead is None else str(ahead.flag)
+    tasks = [ChunkTask(args, i, *args.bounds(i), config, abs_plugins, shared, flag) for i in todo]
     (out / "metrics.d").mkdir(exist_ok=True)
     try:
         if todo:
-            _run_tasks(out, args, manifest, tasks, workers, scheduler, progress)
+            _run_tasks(out, args, manifest, tasks, workers, scheduler, progress, ahead)
         metrics, summary = _finish(out, manifest, args)
     except KeyboardInterrupt as exc:
         manifest["sessions"][-1] |= {"ended": _now(), "exit": "interrupted"}
@@ -279,6 +310,16 @@ def run_montecarlo(
     return MonteCarloResult(out, manifest, metrics, summary)
 
 
+@contextlib.contextmanager
+def _removed(ahead: CompileAhead | None) -> Iterator[None]:
+    """The compile-ahead flag file is removed however the run ends."""
+    try:
+        yield
+    finally:
+        if ahead is not None:
+            ahead.flag.unlink(missing_ok=True)
+
+
 def _run_tasks(
     out: Path,
     args: MonteCarloArgs,
@@ -287,6 +328,7 @@ def _run_tasks(
     workers: int,
     scheduler: str | None,
     progress: bool,
+    ahead: CompileAhead | None = None,
 ) -> None:
     """Run the tasks, writing each chunk and the manifest as it arrives; progress per chunk
     (stage compiling until the first chunk is in, then simulating; writing per chunk)."""
@@ -312,6 +354,8 @@ def _run_tasks(
                 manifest["chunks"][str(task.index)] = rec
                 save_manifest(out, update_counts(manifest, args.n_trials))
                 bar.advance(1, stage="simulating")
+        if ahead is not None:
+            manifest["sessions"][-1]["compiled_ahead"] = ahead.finish()
         bar.stage("writing", "metrics.csv, summary.csv")
 
 

@@ -32,12 +32,14 @@ def simulate_lanes(
     loops: Sequence[ClosedLoop], x0s: Sequence[np.ndarray], config: SimConfig, batch: int
 ) -> SimOutput:
     """Simulate trials in vmap batches of exactly ``batch`` lanes (the last one padded with
-    copies of its last trial), so a trial's numbers do not depend on its neighbours."""
+    copies of its last trial), so a trial's numbers do not depend on its neighbours; each
+    batch one program on one device, as in a LocalCluster worker (which has one), so that
+    a store, its replay and a synchronous run agree bit for bit."""
     parts = []
     for a in range(0, len(loops), batch):
         lp, n = lanes(loops, a, batch)
         xs, _ = lanes(x0s, a, batch)
-        out = simulate_batch(stack(lp), np.stack(xs), config)
+        out = simulate_batch(stack(lp), np.stack(xs), config, split=False)
         parts.append(jax.tree_util.tree_map(lambda v, n=n: np.asarray(v)[:n], out))
     signals = {k: np.concatenate([p.signals[k] for p in parts]) for k in parts[0].signals}
     return SimOutput(

@@ -28,6 +28,7 @@ import xarray as xr
 
 from fixedtime.batch.plans import MonteCarloArgs
 from fixedtime.batch.simulate import _drop_parameters, derived_trials
+from fixedtime.plan import TEMPLATE_SAMPLES, short_config
 from fixedtime.runner import versions
 from fixedtime.scenarios.registry import Experiment, Scenario
 from fixedtime.settings import SettingError
@@ -77,15 +78,22 @@ def _fsync_chunk_files(store: Path, index: int) -> None:
 # ----------------------------------------------------------------------------- the store
 
 
-def _template(exp: Experiment, scenario: Scenario, values: Mapping[str, Any]) -> xr.Dataset:
-    """A one-trial Dataset with the shapes, coords and units of every signal (no compile:
-    shapes come from ``jax.eval_shape``)."""
-    shapes = output_shapes(exp.loop, exp.x0, exp.config)
+def _template(
+    exp: Experiment, scenario: Scenario, values: Mapping[str, Any], batch: int
+) -> xr.Dataset:
+    """A one-trial Dataset with the shapes, coords and units of every signal (shapes from
+    ``jax.eval_shape``). Its derive hook runs on ``batch`` padded lanes, as a chunk's does:
+    the same program, which the workers then load from the persistent cache."""
+    # traced on the plan's three-sample grid (the same trace, cached), then grown to the
+    # run's samples: a second trace on the full grid cost ~2 s of the driver's start
+    shapes = output_shapes(exp.loop, exp.x0, short_config(exp.config, TEMPLATE_SAMPLES))
     zeros = jax.tree_util.tree_map(lambda s: np.zeros((1, *s.shape), s.dtype), shapes)
-    out = zeros._replace(time=np.asarray(exp.config.times()))
+    n = exp.config.n_outputs
+    signals = {k: np.zeros((1, n, *s.shape[1:]), s.dtype) for k, s in shapes.signals.items()}
+    out = zeros._replace(time=np.asarray(exp.config.times()), signals=signals)
     ds = to_dataset(out, exp.loop, exp.config, None, batched=True)
     ds["sample"] = ("trial", np.array(["{}"], object))
-    return _drop_parameters(derived_trials(scenario, ds, [values], 1))
+    return _drop_parameters(derived_trials(scenario, ds, [values], batch))
 
 
 def _objects(var: xr.Variable) -> xr.Variable:

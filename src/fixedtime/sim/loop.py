@@ -352,26 +352,45 @@ def simulate(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
     return _simulate_jit(loop, x0, cfg)
 
 
-def simulate_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> SimOutput:
-    """Simulate a batch: ``loops`` has a leading trial axis on every leaf (see
-    :func:`fixedtime.core.pytree.stack`), ``x0s`` is (trials, n_states)."""
+def _batch_arguments(
+    loops: ClosedLoop, x0s: Array, cfg: SimConfig, split: bool = True
+) -> tuple[tuple, int, int]:
+    """(arguments of the batched program, trials, padding): on several host devices (one
+    per core) and with ``split``, the trials are padded to a multiple by repeating the
+    last one and the trial axis is sharded."""
     x0s = jnp.asarray(x0s, dtype=float)
     require(x0s.ndim == 2, "x0s", "be a (trials, n_states) array")
     _check_state(loops, x0s[0], cfg)  # static attributes and the first state only
     n, devices = x0s.shape[0], jax.local_devices()
-    if len(devices) == 1 or n < len(devices):
-        return _simulate_batch_jit(loops, x0s, cfg)
-    # split the trials over the host devices (one per core): pad to a multiple by
-    # repeating the last trial, shard the trial axis, drop the padding afterwards
+    if not split or len(devices) == 1 or n < len(devices):
+        return (loops, x0s), n, 0
     pad = -n % len(devices)
     grow = lambda a: jnp.concatenate([a, jnp.repeat(a[-1:], pad, axis=0)])  # noqa: E731
     loops, x0s = jax.tree_util.tree_map(grow, (loops, x0s))
     shard = NamedSharding(Mesh(np.asarray(devices), ("trial",)), PartitionSpec("trial"))
-    out = _simulate_batch_jit(*jax.device_put((loops, x0s), shard), cfg)
+    return jax.device_put((loops, x0s), shard), n, pad
+
+
+def simulate_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig, split: bool = True) -> SimOutput:
+    """Simulate a batch: ``loops`` has a leading trial axis on every leaf (see
+    :func:`fixedtime.core.pytree.stack`), ``x0s`` is (trials, n_states). ``split=False``
+    runs it as one program on one device, whatever the process has: the same numbers in
+    every process (a program split over devices is compiled otherwise and can differ in
+    the last bits, which a switching law amplifies)."""
+    args, n, pad = _batch_arguments(loops, x0s, cfg, split)
+    out = _simulate_batch_jit(*args, cfg)
     if not pad:
         return out
     per_trial = jax.tree_util.tree_map(lambda a: a[:n], out[1:])  # all but the time grid
     return SimOutput(out.time, *per_trial)
+
+
+def lower_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> Any:
+    """``simulate_batch(..., split=False)``'s program traced for these shapes, not run
+    (JAX keeps the trace for the call); ``.compile()`` it to fill the persistent cache
+    ahead of a run."""
+    args, _, _ = _batch_arguments(loops, x0s, cfg, split=False)
+    return _simulate_batch_jit.lower(*args, cfg)
 
 
 def output_shapes(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
