@@ -66,3 +66,24 @@ def assert_same_arrays(a, b) -> None:
             assert np.array_equal(a[k], b[k], equal_nan=True), k
         else:
             assert a[k].tolist() == b[k].tolist(), k
+
+
+def cli_script(path, argv: list[str]):
+    """A script at ``path`` that runs ``fixedtime <argv>`` as the CLI does (its own
+    process, so the driver's XLA backend starts there)."""
+    import textwrap
+
+    path.write_text(
+        textwrap.dedent(
+            f"""
+            import typer
+            from fixedtime.cli_montecarlo import register
+            app = typer.Typer()
+            app.callback()(lambda: None)
+            register(app)
+            if __name__ == "__main__":
+                app({argv!r})
+            """
+        )
+    )
+    return path

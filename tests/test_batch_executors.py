@@ -7,13 +7,12 @@ import os
 import signal
 import subprocess
 import sys
-import textwrap
 import time
 
 import pandas as pd
 import pytest
 
-from batch_support import FIG2, SYNC, arrays, assert_same_arrays, write_plugin
+from batch_support import FIG2, SYNC, arrays, assert_same_arrays, cli_script, write_plugin
 from fixedtime import batch as mc
 from fixedtime.scenarios.registry import get_scenario
 
@@ -47,21 +46,9 @@ def test_erroring_chunk_counted(plugin, tmp_path):
 def test_sigkill_then_resume_on_local_cluster(plugin, tmp_path):
     """A real run (CLI, 1-worker LocalCluster) killed with SIGKILL, then resumed."""
     out = tmp_path / "killed"
-    code = textwrap.dedent(
-        f"""
-        import typer
-        from fixedtime.cli_montecarlo import register
-        app = typer.Typer()
-        app.callback()(lambda: None)
-        register(app)
-        if __name__ == "__main__":
-            app(["montecarlo", "test-mc/slow", "--trials", "12", "--chunk", "2",
-                 "--workers", "1", "--set", "t_final=0.3", "--set", "output_dt=0.01",
-                 "--plugin", {plugin!r}, "--out", {str(out)!r}, "--no-progress"])
-        """
-    )
-    script = tmp_path / "run_mc.py"
-    script.write_text(code)
+    argv = ["montecarlo", "test-mc/slow", "--trials", "12", "--chunk", "2", "--workers", "1"]
+    argv += ["--set", "t_final=0.3", "--set", "output_dt=0.01", "--plugin", plugin]
+    script = cli_script(tmp_path / "run_mc.py", [*argv, "--out", str(out), "--no-progress"])
     proc = subprocess.Popen([sys.executable, str(script)], start_new_session=True)
     deadline = time.time() + 90
     try:
@@ -105,21 +92,9 @@ def test_cli_compiles_once_ahead_of_the_workers(tmp_path):
     the persistent cache while they start; each worker then traces, waits for the flag
     and loads it. The trials equal a synchronous in-process run, bit for bit."""
     out = tmp_path / "ahead"
-    code = textwrap.dedent(
-        f"""
-        import typer
-        from fixedtime.cli_montecarlo import register
-        app = typer.Typer()
-        app.callback()(lambda: None)
-        register(app)
-        if __name__ == "__main__":
-            app(["montecarlo", "{FIG2}", "--trials", "16", "--chunk", "8", "--batch", "8",
-                 "--workers", "2", "--set", "t_final=0.3", "--set", "output_dt=0.01",
-                 "--out", {str(out)!r}, "--no-progress"])
-        """
-    )
-    script = tmp_path / "run_mc.py"
-    script.write_text(code)
+    argv = ["montecarlo", FIG2, "--trials", "16", "--chunk", "8", "--batch", "8"]
+    argv += ["--workers", "2", "--set", "t_final=0.3", "--set", "output_dt=0.01"]
+    script = cli_script(tmp_path / "run_mc.py", [*argv, "--out", str(out), "--no-progress"])
     env = {**os.environ, "FIXEDTIME_JAX_CACHE": str(tmp_path / "cache")}
     subprocess.run([sys.executable, str(script)], env=env, check=True, timeout=600)
     manifest = mc.load_manifest(out)
