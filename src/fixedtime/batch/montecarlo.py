@@ -312,12 +312,16 @@ def _run(
 
 @contextlib.contextmanager
 def _removed(ahead: CompileAhead | None) -> Iterator[None]:
-    """The compile-ahead flag file is removed however the run ends."""
+    """The compile-ahead flag file is removed however the run ends; a run that ends
+    normally (a resume with nothing left to do, say) also waits for the compile thread,
+    so that the process never exits in the middle of an XLA compile."""
     try:
         yield
     finally:
         if ahead is not None:
             ahead.flag.unlink(missing_ok=True)
+    if ahead is not None:
+        ahead.finish()
 
 
 def _run_tasks(
