@@ -26,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from fixedtime.batch.plans import lanes, prepare_trial
-from fixedtime.core.pytree import stack
+from fixedtime.batch.plans import prepare_trial
+from fixedtime.batch.simulate import stacked_lanes
 from fixedtime.sim.loop import lower_batch
 
 WAIT_S = 900.0  # a worker waits at most this long for the driver's compile
@@ -72,28 +72,28 @@ def has_worker_env() -> bool:
     return bool(jax.config.jax_compilation_cache_dir) and jax.local_device_count() == 1
 
 
+def _first_lanes(exps: list, batch: int) -> tuple[Any, np.ndarray]:
+    """The first ``batch`` lanes of ``exps``, exactly as
+    :func:`fixedtime.batch.simulate.simulate_lanes` forms them."""
+    lp, xs, _ = stacked_lanes([e.loop for e in exps], [np.asarray(e.x0) for e in exps], 0, batch)
+    return lp, xs
+
+
 def first_batch(task: Any) -> tuple[Any, np.ndarray]:
     """The stacked loops and initial states of the first ``batch`` lanes of ``task`` (a
-    ChunkTask), exactly as :func:`fixedtime.batch.simulate.simulate_lanes` forms them."""
+    ChunkTask)."""
     a = task.args
-    loops, x0s = [], []
-    for i in range(task.start, min(task.stop, task.start + a.batch)):
-        _, _, exp, _ = prepare_trial(
-            a.scenario, a.controller, a.overrides, a.seed, i, a.grid, a.model
-        )
-        loops.append(exp.loop)
-        x0s.append(np.asarray(exp.x0))
-    lp, _ = lanes(loops, 0, a.batch)
-    xs, _ = lanes(x0s, 0, a.batch)
-    return stack(lp), np.stack(xs)
+    exps = [
+        prepare_trial(a.scenario, a.controller, a.overrides, a.seed, i, a.grid, a.model)[2]
+        for i in range(task.start, min(task.stop, task.start + a.batch))
+    ]
+    return _first_lanes(exps, a.batch)
 
 
 def trace_and_wait(exps: list, batch: int, config: Any, flag: Path) -> float:
     """In a worker: trace the first batch's program (kept by JAX for the real call), then
     wait for the driver's compile (its flag file); the seconds waited."""
-    lp, _ = lanes([e.loop for e in exps], 0, batch)
-    xs, _ = lanes([np.asarray(e.x0) for e in exps], 0, batch)
-    lower_batch(stack(lp), np.stack(xs), config)
+    lower_batch(*_first_lanes(exps, batch), config)
     t0 = time.perf_counter()
     while not flag.exists() and time.perf_counter() - t0 < WAIT_S:
         time.sleep(0.02)

@@ -28,6 +28,16 @@ from fixedtime.sim.loop import ClosedLoop, SimConfig, SimOutput, simulate_batch
 from fixedtime.sim.results import to_dataset, to_jsonable
 
 
+def stacked_lanes(
+    loops: Sequence[ClosedLoop], x0s: Sequence[np.ndarray], start: int, batch: int
+) -> tuple[ClosedLoop, np.ndarray, int]:
+    """The ``batch`` lanes from ``start`` (padded, see :func:`~fixedtime.batch.plans.lanes`)
+    as one stacked loop and an (batch, n_states) array, and how many lanes are real."""
+    lp, n = lanes(loops, start, batch)
+    xs, _ = lanes(x0s, start, batch)
+    return stack(lp), np.stack(xs), n
+
+
 def simulate_lanes(
     loops: Sequence[ClosedLoop], x0s: Sequence[np.ndarray], config: SimConfig, batch: int
 ) -> SimOutput:
@@ -37,9 +47,8 @@ def simulate_lanes(
     a store, its replay and a synchronous run agree bit for bit."""
     parts = []
     for a in range(0, len(loops), batch):
-        lp, n = lanes(loops, a, batch)
-        xs, _ = lanes(x0s, a, batch)
-        out = simulate_batch(stack(lp), np.stack(xs), config, split=False)
+        lp, xs, n = stacked_lanes(loops, x0s, a, batch)
+        out = simulate_batch(lp, xs, config, split=False)
         parts.append(jax.tree_util.tree_map(lambda v, n=n: np.asarray(v)[:n], out))
     signals = {k: np.concatenate([p.signals[k] for p in parts]) for k in parts[0].signals}
     return SimOutput(
