@@ -88,9 +88,10 @@ def test_workers_get_one_device_whatever_this_process_has():
 
 @pytest.mark.slow  # a LocalCluster start-up and a compile on a fresh cache
 def test_cli_compiles_once_ahead_of_the_workers(tmp_path):
-    """The CLI driver takes the workers' XLA environment and compiles the program into
-    the persistent cache while they start; each worker then traces, waits for the flag
-    and loads it. The trials equal a synchronous in-process run, bit for bit."""
+    """The CLI driver takes the workers' XLA environment and compiles the program while
+    they start; each worker waits for the flag and loads it (a worker that traced and
+    compiled it would record "wait"). The trials equal a synchronous in-process run,
+    bit for bit."""
     out = tmp_path / "ahead"
     argv = ["montecarlo", FIG2, "--trials", "16", "--chunk", "8", "--batch", "8"]
     argv += ["--workers", "2", "--set", "t_final=0.3", "--set", "output_dt=0.01"]
@@ -99,7 +100,16 @@ def test_cli_compiles_once_ahead_of_the_workers(tmp_path):
     subprocess.run([sys.executable, str(script)], env=env, check=True, timeout=600)
     manifest = mc.load_manifest(out)
     ahead = manifest["sessions"][-1]["compiled_ahead"]
-    assert "failed" not in ahead and ahead["wall_s"] > 0, ahead
-    assert all("trace and wait" in c["stages_s"] for c in manifest["chunks"].values())
+    assert ahead["program"] == "compiled" and ahead["wall_s"] > 0, ahead
+    assert all("wait and load" in c["stages_s"] for c in manifest["chunks"].values())
     ref = mc.run_montecarlo(FIG2, 16, chunk=8, batch=8, out_dir=tmp_path / "sync", **SYNC)
     assert_same_arrays(arrays(out), arrays(ref.out_dir))
+    # again on the now warm cache: the driver's program comes from it and would serialize
+    # without its kernels, so the workers trace it and load it from the cache themselves
+    warm = tmp_path / "warm"
+    script = cli_script(tmp_path / "run_mc2.py", [*argv, "--out", str(warm), "--no-progress"])
+    subprocess.run([sys.executable, str(script)], env=env, check=True, timeout=600)
+    manifest = mc.load_manifest(warm)
+    assert manifest["sessions"][-1]["compiled_ahead"]["program"] == "persistent cache"
+    assert all("wait" in c["stages_s"] for c in manifest["chunks"].values())
+    assert_same_arrays(arrays(warm), arrays(ref.out_dir))

@@ -8,17 +8,22 @@ when its backend starts; a worker whose backend started unpinned simulated 20 % 
 
 So the command-line driver, which simulates nothing itself, takes the workers' XLA
 environment before its backend starts (:func:`adopt_worker_env`). While the cluster
-starts, a thread of the driver compiles the first batch's program on every core into
-JAX's persistent cache (:class:`CompileAhead`); each worker meanwhile prepares its first
-chunk and traces the program, waits for the driver's flag file, and loads the program
-from the cache instead of compiling it. Without a persistent cache, or in a process whose
-backend already runs with other flags (a library call), nothing changes: each worker
-compiles. Either way the program, and so every result, is the same.
+starts, a thread of the driver compiles the first batch's program (:class:`CompileAhead`)
+and writes it, serialized, into a private directory with a flag file beside it. Each
+worker prepares its first chunk, waits for the flag and loads the program
+(:func:`load_ahead`): no trace and no compile of its own (a UVMS worker had spent 2.4 s
+tracing only to find the program in the persistent cache). In a process whose backend
+already runs with other flags (a library call), or if the driver's compile fails, each
+worker compiles as before. Either way the program, and so every result, is the same.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
+import pickle
+import shutil
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -28,9 +33,8 @@ import numpy as np
 
 from fixedtime.batch.plans import prepare_trial
 from fixedtime.batch.simulate import stacked_lanes
-from fixedtime.sim.loop import lower_batch
-
-WAIT_S = 900.0  # a worker waits at most this long for the driver's compile
+from fixedtime.batch.store import WAIT_S, wait_for_file
+from fixedtime.sim.loop import adopt_program, has_program, lower_batch
 
 
 def worker_env() -> dict[str, str]:
@@ -69,7 +73,7 @@ def has_worker_env() -> bool:
         return False
     import jax
 
-    return bool(jax.config.jax_compilation_cache_dir) and jax.local_device_count() == 1
+    return jax.local_device_count() == 1
 
 
 def _first_lanes(exps: list, batch: int) -> tuple[Any, np.ndarray]:
@@ -90,37 +94,82 @@ def first_batch(task: Any) -> tuple[Any, np.ndarray]:
     return _first_lanes(exps, a.batch)
 
 
-def trace_and_wait(exps: list, batch: int, config: Any, flag: Path) -> float:
-    """In a worker: trace the first batch's program (kept by JAX for the real call), then
-    wait for the driver's compile (its flag file); the seconds waited."""
-    lower_batch(*_first_lanes(exps, batch), config)
-    t0 = time.perf_counter()
-    while not flag.exists() and time.perf_counter() - t0 < WAIT_S:
-        time.sleep(0.02)
-    return time.perf_counter() - t0
+PROGRAM = "program.pkl"  # beside the flag file: jax's serialized executable and pytrees
+_CACHE_HIT = "/jax/compilation_cache/cache_hits"  # jax.monitoring's event
+
+
+def load_ahead(exps: list, batch: int, config: Any, flag: Path) -> bool:
+    """In a worker: wait for the driver's compile (its flag file), then load its program
+    for :func:`fixedtime.sim.loop.simulate_batch`; whether it is loaded (False: the driver
+    found it in the persistent cache, or failed, and this worker's call traces it and
+    loads or compiles it). Once per process: a later chunk finds the program loaded."""
+    lp, xs = _first_lanes(exps, batch)
+    if has_program(lp, xs, config):
+        return True
+    wait_for_file(flag, WAIT_S)
+    program = flag.with_name(PROGRAM)
+    if not program.exists():
+        return False
+    from jax.experimental.serialize_executable import deserialize_and_load
+
+    # our own driver's file, in its private (0700) directory
+    executable, in_tree, out_tree = pickle.loads(program.read_bytes())
+    return adopt_program(deserialize_and_load(executable, in_tree, out_tree), lp, xs, config)
 
 
 class CompileAhead:
-    """A driver thread compiling ``task``'s first batch into the persistent cache; its
-    flag file appears when it is done (or failed: the workers then compile)."""
+    """A driver thread compiling ``task``'s first batch and writing it for the workers
+    (:data:`PROGRAM`, in a private directory); its flag file appears when it is done (or
+    failed: the workers then compile)."""
 
-    def __init__(self, task: Any, flag: Path) -> None:
-        self.flag, self.record = flag, {}
+    def __init__(self, task: Any) -> None:
+        self.dir = Path(tempfile.mkdtemp(prefix="fixedtime-compiling-"))
+        self.flag, self.record = self.dir / "done", {}
+        # set once the program is traced: the driver's own traces (the plan, the store's
+        # layout) wait for it, since they would share the GIL with it on the critical path
+        self.traced = threading.Event()
         self._thread = threading.Thread(target=self._run, args=(task,), daemon=True)
         self._thread.start()
 
     def _run(self, task: Any) -> None:
+        import jax
+        from jax.experimental.serialize_executable import serialize
+
+        hits = []
+
+        def listen(event: str, **_: Any) -> None:
+            if event == _CACHE_HIT and threading.current_thread() is self._thread:
+                hits.append(event)
+
         t0 = time.perf_counter()
+        jax.monitoring.register_event_listener(listen)
         try:
-            lower_batch(*first_batch(task), task.config).compile()
-            self.record = {"wall_s": round(time.perf_counter() - t0, 3)}
+            lowered = lower_batch(*first_batch(task), task.config)
+            self.traced.set()
+            compiled = lowered.compile()
+            # a program loaded from the persistent cache serializes without its kernels
+            # (measured, jax 0.10.2: "Function ... not found" where it is run): then the
+            # workers trace it and load it from that cache themselves
+            if not hits:
+                program = self.dir / PROGRAM
+                program.with_suffix(".tmp").write_bytes(pickle.dumps(serialize(compiled)))
+                program.with_suffix(".tmp").replace(program)
+            source = "persistent cache" if hits else "compiled"
+            self.record = {"wall_s": round(time.perf_counter() - t0, 3), "program": source}
         except Exception as exc:  # noqa: BLE001 - the workers compile instead
             self.record = {"failed": f"{type(exc).__name__}: {exc}"}
         finally:
-            self.flag.touch()
+            self.traced.set()
+            jax.monitoring.unregister_event_listener(listen)
+            with contextlib.suppress(OSError):  # removed already: the run has ended
+                self.flag.touch()
+
+    def remove(self) -> None:
+        """Remove the directory (the thread, if still compiling, then fails quietly)."""
+        shutil.rmtree(self.dir, ignore_errors=True)
 
     def finish(self) -> dict:
-        """Wait for the thread; the manifest's record of it. Removes the flag file."""
+        """Wait for the thread; the manifest's record of it. Removes the directory."""
         self._thread.join()
-        self.flag.unlink(missing_ok=True)
+        self.remove()
         return self.record

@@ -22,10 +22,10 @@ from typing import Any
 import pandas as pd
 import xarray as xr
 
-from fixedtime.batch.ahead import trace_and_wait, worker_env
+from fixedtime.batch.ahead import load_ahead, worker_env
 from fixedtime.batch.plans import MonteCarloArgs, _load_plugins, check_config, prepare_trial
 from fixedtime.batch.simulate import chunk_metrics, derived_trials, trials_dataset
-from fixedtime.batch.store import write_chunk_files
+from fixedtime.batch.store import WAIT_S, wait_for_layout, write_chunk_files
 from fixedtime.runner import interruptible
 from fixedtime.scenarios.registry import resolve
 from fixedtime.sim.loop import SimConfig
@@ -47,7 +47,7 @@ class ChunkTask:
     # worker then writes and fsyncs its chunk itself and returns only the exit statuses
     out_dir: str | None = None
     # the driver's flag file while it compiles the program ahead (fixedtime.batch.ahead):
-    # the worker traces the program, waits for the flag, then loads it from the cache
+    # the worker waits for the flag, then loads the program written beside it
     ahead_flag: str | None = None
 
 
@@ -108,8 +108,8 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
         values_all.append(values)
     lap("prepare")
     if task.ahead_flag is not None:
-        trace_and_wait(exps[: a.batch], a.batch, task.config, Path(task.ahead_flag))
-        lap("trace and wait")
+        loaded = load_ahead(exps[: a.batch], a.batch, task.config, Path(task.ahead_flag))
+        lap("wait and load" if loaded else "wait")
     trials = list(range(task.start, task.stop))
     ds = trials_dataset(exps, samples, trials, a.batch)
     lap("simulate")
@@ -120,6 +120,8 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
     lap("metrics")
     if task.out_dir is None:
         return ChunkResult(task.index, ds, metrics, time.perf_counter() - t0, stages=stages)
+    if not wait_for_layout(Path(task.out_dir)):
+        raise TimeoutError(f"the store of {task.out_dir} was not laid out within {WAIT_S} s")
     write_chunk_files(Path(task.out_dir), ds, metrics, a, task.index)
     lap("write")
     statuses = ds[["exit_status", "stop_time"]]
@@ -199,7 +201,8 @@ def _executor(workers: int, scheduler: str | None) -> Iterator[Executor]:
         pin_local_workers(client)
     window = 2 * max(1, len(client.nthreads()) or workers)
 
-    def run_dask(tasks: Sequence[ChunkTask]):
+    def run_dask(tasks: Sequence[ChunkTask]) -> Iterator[Outcome]:
+        """Submits the first ``window`` tasks now, the rest as tasks finish."""
         queue = list(tasks)
         pending: dict[Any, ChunkTask] = {}
 
@@ -211,15 +214,19 @@ def _executor(workers: int, scheduler: str | None) -> Iterator[Executor]:
             return fut
 
         ac = as_completed([submit() for _ in range(min(window, len(queue)))])
-        for fut in ac:
-            t = pending.pop(fut)
-            try:
-                yield t, fut.result(), None
-            except Exception as exc:  # noqa: BLE001 - recorded as an errored chunk
-                yield t, None, exc
-            fut.release()
-            if queue:
-                ac.add(submit())
+
+        def outcomes() -> Iterator[Outcome]:
+            for fut in ac:
+                t = pending.pop(fut)
+                try:
+                    yield t, fut.result(), None
+                except Exception as exc:  # noqa: BLE001 - recorded as an errored chunk
+                    yield t, None, exc
+                fut.release()
+                if queue:
+                    ac.add(submit())
+
+        return outcomes()
 
     try:
         yield run_dask

@@ -12,10 +12,9 @@ from __future__ import annotations
 
 import contextlib
 import json
-import tempfile
 import time
-import uuid
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,7 +25,7 @@ import xarray as xr
 
 from fixedtime.analysis.trials import summarize
 from fixedtime.batch.ahead import CompileAhead, has_worker_env
-from fixedtime.batch.executors import ChunkTask, _executor
+from fixedtime.batch.executors import ChunkTask, Outcome, _executor
 from fixedtime.batch.plans import (
     BATCH,
     MonteCarloArgs,
@@ -116,19 +115,21 @@ def _finish(out_dir: Path, manifest: dict, args: MonteCarloArgs) -> tuple[Any, A
     return metrics, summary
 
 
-def _start(out: Path, args: MonteCarloArgs) -> tuple[dict, SimConfig]:
-    """Create or resume DIR: manifest and store layout up front; returns (manifest, config)."""
+def _start(out: Path, args: MonteCarloArgs) -> tuple[dict, SimConfig, Callable[[], None] | None]:
+    """Resume DIR, or refuse a sampler that changes trial 0's SimConfig: (manifest,
+    config, create). For a new DIR the manifest is not on disk yet: ``create()`` writes the
+    store's full layout, then the manifest (see :func:`wait_for_layout`)."""
     scenario, _, values, nominal = prepare(args.scenario, args.controller, args.overrides)
     manifest = load_manifest(out)
     if manifest is not None:
         check_arguments(manifest, args, out)
         if not (out / STORE).exists():
             raise SettingError(f"{out / MANIFEST} exists but {out / STORE} is missing")
-        return manifest, nominal.config
+        return manifest, nominal.config, None
     _, _, exp0, _ = _trial0(args)
     if exp0 is not None:
         check_config(exp0.config, nominal.config, 0, args.scenario)
-    out.mkdir(parents=True, exist_ok=True)
+    manifest = update_counts(new_manifest(args, scenario, nominal.config), args.n_trials)
     attrs = {
         "scenario": args.scenario,
         "controller": args.controller,
@@ -137,10 +138,14 @@ def _start(out: Path, args: MonteCarloArgs) -> tuple[dict, SimConfig]:
         "overrides": json.dumps(to_jsonable(dict(args.overrides))),
         "manifest": MANIFEST,
     }
-    create_store(out / STORE, _template(nominal, scenario, values, args.batch), args, attrs)
-    manifest = update_counts(new_manifest(args, scenario, nominal.config), args.n_trials)
-    save_manifest(out, manifest)
-    return manifest, nominal.config
+
+    def create() -> None:
+        out.mkdir(parents=True, exist_ok=True)
+        create_store(out / STORE, _template(nominal, scenario, values, args.batch), args, attrs)
+        (out / "metrics.d").mkdir(exist_ok=True)
+        save_manifest(out, manifest)
+
+    return manifest, nominal.config, create
 
 
 def _trial0(args: MonteCarloArgs) -> tuple[Any, Any, Experiment | None, Any]:
@@ -252,9 +257,7 @@ def run_montecarlo(
     ahead = None
     if scheduler is None and has_worker_env():
         _, _, _, nominal = prepare(args.scenario, args.controller, args.overrides)
-        first = ChunkTask(args, 0, *args.bounds(0), nominal.config, abs_plugins)
-        flag = Path(tempfile.gettempdir()) / f"fixedtime-compiling-{uuid.uuid4().hex}"
-        ahead = CompileAhead(first, flag)
+        ahead = CompileAhead(ChunkTask(args, 0, *args.bounds(0), nominal.config, abs_plugins))
     with _removed(ahead):
         return _run(
             args, out_dir, workers, scheduler, abs_plugins, progress, max_chunks, check, ahead
@@ -272,54 +275,82 @@ def _run(
     check: bool,
     ahead: CompileAhead | None,
 ) -> MonteCarloResult:
-    if check:
-        try:
-            check_memory(plan(args, None, workers, scheduler, timed=False))
-        except MemoryLimitError:
-            raise
-        except ValueError:  # a trial 0 that cannot be built is left to its chunk (errored)
-            pass
     out = Path(out_dir)
-    manifest, config = _start(out, args)
-    manifest["sessions"].append(
-        {"started": _now(), "workers": workers, "scheduler": scheduler or "LocalCluster"}
-    )
-    save_manifest(out, manifest)
-    todo = [
-        i for i in range(args.n_chunks) if manifest["chunks"].get(str(i), {}).get("state") != "done"
-    ]
-    if max_chunks is not None:
-        todo = todo[:max_chunks]
-    # workers on this machine write their own chunks (the driver only keeps the manifest);
-    # behind a scheduler address they may not share our files, so the driver writes
-    shared = str(out.resolve()) if scheduler is None or scheduler == "synchronous" else None
-    flag = None if ahead is None else str(ahead.flag)
-    tasks = [ChunkTask(args, i, *args.bounds(i), config, abs_plugins, shared, flag) for i in todo]
-    (out / "metrics.d").mkdir(exist_ok=True)
-    try:
-        if todo:
-            _run_tasks(out, args, manifest, tasks, workers, scheduler, progress, ahead)
-        metrics, summary = _finish(out, manifest, args)
-    except KeyboardInterrupt as exc:
-        manifest["sessions"][-1] |= {"ended": _now(), "exit": "interrupted"}
-        save_manifest(out, manifest)
-        done = len(manifest["chunks_done"])
-        raise MonteCarloInterrupted(out, done, args.n_chunks) from exc
+    with ThreadPoolExecutor(1, thread_name_prefix="fixedtime-plan") as pool:
+        # the memory check (a trace of the trial) runs while the cluster starts
+        checked = pool.submit(_check_memory, args, workers, scheduler, ahead) if check else None
+        manifest, config, create = _start(out, args)
+        todo = [
+            i
+            for i in range(args.n_chunks)
+            if manifest["chunks"].get(str(i), {}).get("state") != "done"
+        ]
+        if max_chunks is not None:
+            todo = todo[:max_chunks]
+        # workers on this machine write their own chunks (the driver only keeps the
+        # manifest); behind a scheduler address they may not share our files: the driver
+        # writes
+        shared = str(out.resolve()) if scheduler is None or scheduler == "synchronous" else None
+        flag = None if ahead is None else str(ahead.flag)
+        tasks = [
+            ChunkTask(args, i, *args.bounds(i), config, abs_plugins, shared, flag) for i in todo
+        ]
+        with _executor(workers, scheduler) as run:
+            if checked is not None:
+                checked.result()
+            manifest["sessions"].append(
+                {"started": _now(), "workers": workers, "scheduler": scheduler or "LocalCluster"}
+            )
+            if create is None:
+                (out / "metrics.d").mkdir(exist_ok=True)
+                save_manifest(out, manifest)
+            try:
+                # a new DIR's store is laid out while the first chunks (submitted now)
+                # prepare, trace and simulate; their workers wait for it before writing
+                outcomes = run(tasks) if todo else iter(())
+                if create is not None:
+                    create()
+                    create = None
+                if todo:
+                    _run_tasks(out, args, manifest, tasks, outcomes, progress, ahead)
+                metrics, summary = _finish(out, manifest, args)
+            except KeyboardInterrupt as exc:
+                if create is None:  # DIR is on disk
+                    manifest["sessions"][-1] |= {"ended": _now(), "exit": "interrupted"}
+                    save_manifest(out, manifest)
+                done = len(manifest["chunks_done"])
+                raise MonteCarloInterrupted(out, done, args.n_chunks) from exc
     manifest["sessions"][-1] |= {"ended": _now(), "exit": manifest["status"]}
     save_manifest(out, manifest)
     return MonteCarloResult(out, manifest, metrics, summary)
 
 
+def _check_memory(
+    args: MonteCarloArgs, workers: int, scheduler: str | None, ahead: CompileAhead | None
+) -> None:
+    """Refuse a run whose chunks would not fit in memory (:func:`plan`); a trial 0 that
+    cannot be built is left to its chunk (errored). Traced after the compile-ahead's
+    program, whose compile the workers wait for."""
+    if ahead is not None:
+        ahead.traced.wait()
+    try:
+        check_memory(plan(args, None, workers, scheduler, timed=False))
+    except MemoryLimitError:
+        raise
+    except ValueError:
+        pass
+
+
 @contextlib.contextmanager
 def _removed(ahead: CompileAhead | None) -> Iterator[None]:
-    """The compile-ahead flag file is removed however the run ends; a run that ends
+    """The compile-ahead directory is removed however the run ends; a run that ends
     normally (a resume with nothing left to do, say) also waits for the compile thread,
     so that the process never exits in the middle of an XLA compile."""
     try:
         yield
     finally:
         if ahead is not None:
-            ahead.flag.unlink(missing_ok=True)
+            ahead.remove()
     if ahead is not None:
         ahead.finish()
 
@@ -329,35 +360,34 @@ def _run_tasks(
     args: MonteCarloArgs,
     manifest: dict,
     tasks: Sequence[ChunkTask],
-    workers: int,
-    scheduler: str | None,
+    outcomes: Iterator[Outcome],
     progress: bool,
     ahead: CompileAhead | None = None,
 ) -> None:
-    """Run the tasks, writing each chunk and the manifest as it arrives; progress per chunk
-    (stage compiling until the first chunk is in, then simulating; writing per chunk)."""
+    """Record the outcomes as they arrive, writing each chunk (unless its worker did) and
+    the manifest; progress per chunk (stage compiling until the first chunk is in, then
+    simulating; writing per chunk)."""
     done0 = len(manifest["chunks_done"])
     desc = f"{'sweep' if args.grid else 'montecarlo'} {args.scenario}"
     with Progress(desc, args.n_chunks, "chunk", progress, initial=done0) as bar:
         bar.stage("compiling", f"first chunk ({len(tasks)} to run)")
-        with _executor(workers, scheduler) as run:
-            for task, result, exc in run(tasks):
-                rec: dict[str, Any] = {"start": task.start, "stop": task.stop}
-                if exc is not None:
-                    rec |= {"state": ERRORED, "error": _error_text(exc)}
-                else:
-                    if not result.written:
-                        bar.stage("writing", f"chunk {task.index}")
-                        write_chunk_files(out, result.dataset, result.metrics, args, task.index)
-                    rec |= {
-                        "state": "done",
-                        "diverged": _diverged(result.dataset),
-                        "wall_time_s": round(result.wall_time_s, 3),
-                        "stages_s": dict(result.stages),
-                    }
-                manifest["chunks"][str(task.index)] = rec
-                save_manifest(out, update_counts(manifest, args.n_trials))
-                bar.advance(1, stage="simulating")
+        for task, result, exc in outcomes:
+            rec: dict[str, Any] = {"start": task.start, "stop": task.stop}
+            if exc is not None:
+                rec |= {"state": ERRORED, "error": _error_text(exc)}
+            else:
+                if not result.written:
+                    bar.stage("writing", f"chunk {task.index}")
+                    write_chunk_files(out, result.dataset, result.metrics, args, task.index)
+                rec |= {
+                    "state": "done",
+                    "diverged": _diverged(result.dataset),
+                    "wall_time_s": round(result.wall_time_s, 3),
+                    "stages_s": dict(result.stages),
+                }
+            manifest["chunks"][str(task.index)] = rec
+            save_manifest(out, update_counts(manifest, args.n_trials))
+            bar.advance(1, stage="simulating")
         if ahead is not None:
             manifest["sessions"][-1]["compiled_ahead"] = ahead.finish()
         bar.stage("writing", "metrics.csv, summary.csv")

@@ -17,6 +17,7 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import os
+import time
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -37,6 +38,7 @@ from fixedtime.sim.results import to_dataset, to_jsonable
 
 FORMAT = "fixedtime-montecarlo/1"
 STORE, MANIFEST = "trials.zarr", "manifest.json"
+WAIT_S = 900.0  # a worker waits at most this long for the driver (its compile, a layout)
 
 
 # ----------------------------------------------------------------------------- durable files
@@ -73,6 +75,16 @@ def _fsync_chunk_files(store: Path, index: int) -> None:
                     _fsync_path(Path(dirpath) / f)
                 _fsync_path(Path(dirpath))
     _fsync_path(store)
+
+
+def wait_for_file(path: Path, timeout: float) -> bool:
+    """Wait up to ``timeout`` s for ``path`` to exist; whether it does."""
+    t0 = time.perf_counter()
+    while not path.exists():
+        if time.perf_counter() - t0 > timeout:
+            return False
+        time.sleep(0.02)
+    return True
 
 
 # ----------------------------------------------------------------------------- the store
@@ -122,6 +134,12 @@ def create_store(path: Path, template: xr.Dataset, args: MonteCarloArgs, attrs: 
     ds = xr.Dataset(data, coords=coords).assign_coords(trial=np.arange(n, dtype=np.int64))
     ds.attrs.update({**template.attrs, **attrs})
     ds.to_zarr(path, mode="w", compute=False, consolidated=False)
+
+
+def wait_for_layout(out_dir: Path, timeout: float = WAIT_S) -> bool:
+    """A run's first chunks start before the driver has laid out a new store; the layout
+    is complete once the manifest exists (written after it)."""
+    return wait_for_file(out_dir / MANIFEST, timeout)
 
 
 def write_chunk(path: Path, ds: xr.Dataset, args: MonteCarloArgs, index: int) -> None:

@@ -378,7 +378,11 @@ def simulate_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig, split: bool = 
     every process (a program split over devices is compiled otherwise and can differ in
     the last bits, which a switching law amplifies)."""
     args, n, pad = _batch_arguments(loops, x0s, cfg, split)
-    out = _simulate_batch_jit(*args, cfg)
+    loaded = _LOADED.get(cfg)
+    if loaded is not None and _takes(loaded, args):
+        out = loaded(*args)
+    else:
+        out = _simulate_batch_jit(*args, cfg)
     if not pad:
         return out
     per_trial = jax.tree_util.tree_map(lambda a: a[:n], out[1:])  # all but the time grid
@@ -391,6 +395,41 @@ def lower_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> Any:
     ahead of a run."""
     args, _, _ = _batch_arguments(loops, x0s, cfg, split=False)
     return _simulate_batch_jit.lower(*args, cfg)
+
+
+# programs of lower_batch compiled by another process and loaded here (fixedtime.batch.ahead),
+# by SimConfig: a call of simulate_batch whose arguments they take runs them without a trace
+_LOADED: dict[SimConfig, Any] = {}
+
+
+def _takes(compiled: Any, args: tuple) -> bool:
+    """``compiled`` (a ``jax.stages.Compiled``) takes exactly these arguments: the same
+    pytree (static fields included) and the same shapes and dtypes."""
+    leaves, tree = jax.tree_util.tree_flatten((args, {}))
+    if tree != compiled.in_tree:
+        return False
+    infos = jax.tree_util.tree_leaves(compiled.args_info)
+    return all(
+        (i.shape, i.dtype) == (np.shape(x), np.result_type(x))
+        for i, x in zip(infos, leaves, strict=True)
+    )
+
+
+def adopt_program(compiled: Any, loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> bool:
+    """Run :func:`simulate_batch` (``split=False``) through ``compiled``, ``lower_batch(loops,
+    x0s, cfg)``'s program compiled by another process, whenever the arguments have these
+    shapes; whether it takes them (if not, nothing changes)."""
+    args, _, _ = _batch_arguments(loops, x0s, cfg, split=False)
+    ok = _takes(compiled, args)
+    if ok:
+        _LOADED[cfg] = compiled
+    return ok
+
+
+def has_program(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> bool:
+    """A program adopted by :func:`adopt_program` takes these arguments."""
+    loaded = _LOADED.get(cfg)
+    return loaded is not None and _takes(loaded, _batch_arguments(loops, x0s, cfg, False)[0])
 
 
 def output_shapes(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
