@@ -87,6 +87,9 @@ def test_monte_carlo_sampler_keeps_the_grid_and_builds():
         ({"nftsm.p": 11}, ParameterError, "1 < p/q < g/h < 2"),
         ({"euler_angles": [[math.pi, 3.2, 0]] * 4}, SettingError, "euler_angles"),
         ({"euler_angles": [[math.pi, math.pi, math.pi]] * 4}, ParameterError, r"\(-pi, pi\)"),
+        ({"euler_sequences": [[3, 1, 4]] * 4}, SettingError, "euler_sequences"),
+        ({"euler_sequences": [[3, 1.5, 3]] * 4}, SettingError, "axes 1, 2 or 3"),
+        ({"euler_sequences": [[3, 1, 3]] * 3}, SettingError, "one entry per follower"),
         ({"inertia": [22.0, -20.0, 23.0]}, ParameterError, "no negative or zero principal"),
         ({"inertia": [1.0, 1.0, 5.0]}, ParameterError, "triangle inequality"),
         ({"topology_shifts": [[0.0] * 4] * 3}, SettingError, "one per follower"),
@@ -99,6 +102,35 @@ def test_bad_input_is_refused_before_any_run(over, exc, words):
         return
     with pytest.raises(exc, match=words):
         prepare("formation/figs3-6", None, over)
+
+
+@pytest.mark.parametrize("axes", [(3, 1, 3), (3, 2, 1), (1, 2, 3), (2, 3, 2)])
+def test_euler_sequences_agree_with_scipy(axes):
+    """E = R_a R_b R_c about the moving body axes (intrinsic, active): SciPy's upper-case
+    (intrinsic) ``from_euler`` of the same axes; the defaults are the notes' G18 reading."""
+    from scipy.spatial.transform import Rotation
+
+    from fixedtime.scenarios.formation import EULER_SEQUENCES, euler_rotation
+
+    angles = (0.4, -1.1, 2.3)
+    seq = "".join("XYZ"[a - 1] for a in axes)
+    ref = Rotation.from_euler(seq, angles).as_matrix()
+    np.testing.assert_allclose(euler_rotation(angles, axes), ref, rtol=0, atol=1e-15)
+    assert EULER_SEQUENCES == ((1, 3, 3),) + ((3, 1, 3),) * 3
+    s1 = Rotation.from_euler("XZ", angles[:2]).as_matrix()  # S1's printed 1-3
+    np.testing.assert_allclose(euler_rotation((*angles[:2], 0.0), (1, 3, 3)), s1, atol=1e-15)
+
+
+def test_an_euler_sequence_changes_that_follower_alone():
+    base = prepare("formation/figs3-6", None, {"t_final": 0.2})[3]
+    seqs = [[1, 3, 3], [3, 1, 3], [3, 2, 3], [3, 1, 3]]
+    other = prepare("formation/figs3-6", None, {"t_final": 0.2, "euler_sequences": seqs})[3]
+    x0, x1 = np.asarray(base.x0), np.asarray(other.x0)
+    changed = [
+        not np.array_equal(a, b)
+        for a, b in zip(np.split(x0, 5)[1:], np.split(x1, 5)[1:], strict=True)
+    ]
+    assert changed == [False, False, True, False]
 
 
 def test_results_carry_a_follower_dimension():

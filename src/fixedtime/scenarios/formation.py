@@ -101,6 +101,7 @@ EULER_PRINTED = (
     (math.pi / 4,) * 3,
     (math.pi / 12,) * 3,
 )
+EULER_SEQUENCES = ((1, 3, 3), (3, 1, 3), (3, 1, 3), (3, 1, 3))  # axes, notes G18
 OMEGA0_PRINTED = (
     (0.000009, 0.0006, 0.00093),
     (0.00049, 0.0007, 0.0007),
@@ -296,6 +297,13 @@ def _common(variant: str, output_dt: float = 0.1) -> dict[str, Param]:
             "S1: 1-3 (third angle 0), S2-S4: 3-1-3",
             vectors(3, ge=-math.pi, le=math.pi),
         ),  # fmt: skip
+        "euler_sequences": Param(
+            EULER_SEQUENCES,
+            "",
+            "Sec. 4, notes G18",
+            "axes of E_i = R_a R_b R_c per follower (1 = x, 2 = y, 3 = z; active, intrinsic)",
+            vectors(3, ge=1, le=3),
+        ),
         "omega0": Param(OMEGA0_PRINTED, "rad/s", "eq. 82", "printed omega_i(0)", vectors(3)),
         "v0": Param(V0_PRINTED, "m/s", "eq. 82 (km/s)", "printed v_i(0)", vectors(3)),
         "mass": Param(100.0, "kg", "Sec. 4 (as [22])", "nominal m, controller and plant", real()),
@@ -373,7 +381,8 @@ def _common(variant: str, output_dt: float = 0.1) -> dict[str, Param]:
 # ----------------------------------------------------------------------------- building
 def _n(v: Mapping[str, Any]) -> int:
     n = len(v["relative_positions0"])
-    for key in ("euler_angles", "omega0", "v0", "inertia_uncertainty", "mass_uncertainty"):
+    keys = ("euler_angles", "euler_sequences", "omega0", "v0")
+    for key in (*keys, "inertia_uncertainty", "mass_uncertainty"):
         if len(v[key]) != n:
             raise SettingError(
                 f"{key} must have one entry per follower ({n}, as relative_positions0), "
@@ -384,6 +393,10 @@ def _n(v: Mapping[str, Any]) -> int:
     for key in ("delay_offsets", "topology_shifts", "d_phase"):
         if len(v[key]) != n:
             raise SettingError(f"{key} must have {n} rows, one per follower (got {len(v[key])})")
+    if any(float(a) not in (1.0, 2.0, 3.0) for seq in v["euler_sequences"] for a in seq):
+        raise SettingError(
+            f"euler_sequences must list the axes 1, 2 or 3 (got {v['euler_sequences']})"
+        )
     return n
 
 
@@ -433,19 +446,21 @@ def topology(v: Mapping[str, Any], links: str | None = None) -> SwitchingTopolog
 
 
 def _rot(axis: int, a: float) -> np.ndarray:
+    """The active rotation by ``a`` about body axis 1 (x), 2 (y) or 3 (z)."""
     c, s = math.cos(a), math.sin(a)
     if axis == 1:
         return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    if axis == 2:
+        return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
     return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
 
-def euler_rotation(i: int, angles: Any) -> np.ndarray:
-    """E_i (active, intrinsic): S1 1-3 (R1(a) R3(b) R3(c), c = 0 as printed), the others
-    3-1-3 (R3(a) R1(b) R3(c)), notes G18."""
-    a, b, c = (float(x) for x in angles)
-    if i == 0:
-        return _rot(1, a) @ _rot(3, b) @ _rot(3, c)
-    return _rot(3, a) @ _rot(1, b) @ _rot(3, c)
+def euler_rotation(angles: Any, axes: Any = (3, 1, 3)) -> np.ndarray:
+    """E = R_a1(angles[0]) R_a2(angles[1]) R_a3(angles[2]) (active, intrinsic): by default
+    (key ``euler_sequences``) S1 1-3-3 (the printed 1-3, its third angle 0) and the others
+    3-1-3, notes G18."""
+    (a, b, c), (i, j, k) = (float(x) for x in angles), (int(x) for x in axes)
+    return _rot(i, a) @ _rot(j, b) @ _rot(k, c)
 
 
 # compiled once per process: op by op it cost ~11 ms of every Monte Carlo trial's setup
@@ -460,7 +475,7 @@ def initial_relative(v: Mapping[str, Any], p: Formation) -> tuple[np.ndarray, ..
     D = np.diag([-1.0, 1.0, 1.0])
     C_rel, V_rel = [], []
     for i in range(len(R)):
-        E = euler_rotation(i, v["euler_angles"][i])
+        E = euler_rotation(v["euler_angles"][i], v["euler_sequences"][i])
         if v["initial_reading"] == "text-attitudes":
             C_rel.append(E)
             V_rel.append(np.zeros(6))
@@ -692,6 +707,7 @@ MONTECARLO = register_scenario(
 
 __all__ = [
     "EULER_PRINTED",
+    "EULER_SEQUENCES",
     "NoReference",
     "R0_PRINTED",
     "READINGS",
