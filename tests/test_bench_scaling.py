@@ -1,0 +1,57 @@
+"""The scaling benchmark (benchmarks/bench_scaling.py) runs end to end on a tiny grid.
+
+The arm (arm-admittance/fig2) at N = 1 and 8 over 0.05 s, and 8 trials over 0.05 s and
+0.1 s, one repeat, run as a user runs it (a subprocess): its last line is JSON with every
+point timed (positive, finite), and the figures are written. Option errors name the option.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+_SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_scaling.py"
+TINY = ["--scenarios", "arm-admittance/fig2", "--trials", "1,8", "--horizon", "0.05"]
+TINY += ["--horizons", "0.05,0.1", "--horizon-trials", "8", "--repeat", "1"]
+TINY += ["--set", "output_dt=0.01"]
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, str(_SCRIPT), *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+
+
+def test_tiny_grid_reports_every_point_and_plots(tmp_path):
+    proc = run(*TINY, "--plot", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    record = json.loads(proc.stdout.strip().splitlines()[-1])
+    got = [(p["kind"], p["n_trials"], p["horizon_s"]) for p in record["points"]]
+    assert got == [("trials", 1, 0.05), ("trials", 8, 0.05)] + [
+        ("horizon", 8, 0.05),
+        ("horizon", 8, 0.1),
+    ]
+    for p in record["points"]:
+        assert p["scenario"] == "arm-admittance/fig2" and p["batch"] == p["padded_lanes"] == 64
+        for key in ("prepare_s_per_trial", "simulate_s_per_trial", "warmup_s"):
+            assert math.isfinite(p[key]) and p[key] > 0, (key, p)
+    assert record["skipped"] == [] and record["machine"]["cpus"] >= 1
+    for name in ("scaling_trials.png", "scaling_horizon.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
+    assert not (tmp_path / "scaling_workers.png").exists()
+    assert "arm-admittance/fig2 (nsft)" in proc.stdout
+
+
+def test_option_errors_name_the_option():
+    for args, message in [
+        (["--trials", "1,x"], "--trials must be positive integers"),
+        (["--trials", "0"], "--trials must be positive integers"),
+        (["--horizons", "-1"], "--horizons must be positive numbers"),
+        (["--repeat", "0"], "--repeat must be positive"),
+        (["--scenarios", "nope/x"], "unknown scenario 'nope/x'"),
+        (["--set", "nokey=1"], "--set"),
+    ]:
+        proc = run(*args)
+        assert proc.returncode == 2 and message in proc.stderr, (args, proc.stderr)
