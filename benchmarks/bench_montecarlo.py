@@ -10,8 +10,9 @@ process pinned to one core, one XLA device, the workers' XLA flags), (c) the ful
 ``run_montecarlo`` (prepare, simulate, derive, metrics, Zarr store, manifest) on a
 LocalCluster of 1 and of 2 workers, each in a fresh driver process, with the peak resident
 memory of driver + nannies + workers (psutil, summed over the process tree, sampled every
-50 ms). Compilation is paid before timing (a), (b) and (b1); (c) includes worker start-up
-and each worker's load of the compiled program from JAX's persistent cache. Issue 12's
+50 ms). Compilation is paid before timing (a), (b) and (b1); (c) is driven as the CLI
+drives it (the driver compiles the program ahead for the workers, see
+``fixedtime.batch.ahead``) and includes the worker start-up. Issue 12's
 targets: (c, 1 worker) / (b1) <= 1.3 and (c, 1 worker) / (c, 2 workers) >= 1.8. The last
 line is JSON.
 """
@@ -35,7 +36,7 @@ from typing import Any
 import jax
 
 from fixedtime.batch import BATCH, prepare_trial, run_montecarlo
-from fixedtime.batch.ahead import worker_env
+from fixedtime.batch.ahead import adopt_worker_env, worker_env
 from fixedtime.batch.simulate import simulate_lanes
 from fixedtime.settings import DEFAULT_CHUNK, parse_assignments
 from fixedtime.sim.loop import simulate
@@ -77,7 +78,10 @@ def batched(exps: list, batch: int) -> None:
 
 
 def dask_child(args: argparse.Namespace, overrides: dict) -> None:
-    """The measured Monte Carlo run, in a clean process; prints its wall time as JSON."""
+    """The measured Monte Carlo run, in a clean process that drives it as the CLI does
+    (the workers' XLA environment, so it compiles the program ahead for them); prints
+    its wall time as JSON."""
+    adopt_worker_env()
     out = args.out_root / f"workers-{args.dask_workers}"
     shutil.rmtree(out, ignore_errors=True)
     wall, res = timed(
