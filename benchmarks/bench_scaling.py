@@ -3,7 +3,7 @@
     python benchmarks/bench_scaling.py [--scenarios ID,...] [--trials 1,10,100,1000,10000]
         [--horizon S] [--horizons 1,2,5,10,20] [--horizon-trials 64] [--repeat 3]
         [--max-seconds 600] [--batch 64] [--chunk 64] [--set KEY=VALUE ...]
-        [--workers 1,2] [--worker-trials 256] [--plot DIR]
+        [--workers 1,2] [--worker-trials 256] [--plot DIR] [--no-worker-env]
 
 For each scenario (default: the arm, arm-admittance/fig2; the quadrotor, quadrotor/table3;
 the space manipulator, space-manipulator/montecarlo), each with its default controller:
@@ -31,6 +31,11 @@ reported, and so, in practice, are the larger ones.
    program; the first of a scenario (``includes_compile``) also the compile, unless
    the sweeps above left the same program in JAX's persistent cache.
 
+This process takes the workers' XLA environment first, as the command-line driver does
+(``fixedtime.batch.ahead``: one XLA device, no intra-op threads; not pinned to a core), so
+the sweeps measure a worker's program and ``run_montecarlo`` compiles it ahead for its
+workers; ``--no-worker-env`` keeps this process's (one device per core, Eigen threads).
+
 The machine (cores, processor), the date, the jax version and the 1-min load average
 before each point are recorded. Prints a table per scenario, then ONE JSON line with all
 points. ``--plot DIR`` writes scaling_trials.png, scaling_horizon.png and, with
@@ -57,6 +62,7 @@ import jax
 from bench_montecarlo import batched, prepare_all, timed
 
 from fixedtime.batch import BATCH, run_montecarlo
+from fixedtime.batch.ahead import adopt_worker_env, has_worker_env
 from fixedtime.scenarios.registry import get_scenario, resolve
 from fixedtime.settings import DEFAULT_CHUNK, SettingError, parse_assignments
 
@@ -280,6 +286,10 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--workers", default="", help="comma list of Dask worker counts")
     ap.add_argument("--worker-trials", type=int, default=256, help="N of the workers runs")
     ap.add_argument("--plot", type=Path, default=None, help="write PNG figures here")
+    ap.add_argument(
+        "--no-worker-env", dest="worker_env", action="store_false",
+        help="keep this process's XLA environment (one device per core, intra-op threads)",
+    )  # fmt: skip
     args = ap.parse_args(argv)
     args.scenarios = [s.strip() for s in args.scenarios.split(",") if s.strip()]
     args.trials = positive_list(ap, args.trials, int, "--trials")
@@ -309,6 +319,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> dict:
     args = parse(argv)
     sets = args.sets
+    worker_env = adopt_worker_env() if args.worker_env else has_worker_env()
     record: dict[str, Any] = {
         "benchmark": "scaling",
         "date": time.strftime("%Y-%m-%d %H:%M"),
@@ -322,6 +333,7 @@ def main(argv: list[str] | None = None) -> dict:
         "batch": args.batch,
         "chunk": args.chunk,
         "overrides": sets,
+        "worker_env": worker_env,
         "points": [],
         "skipped": [],
     }
@@ -334,7 +346,8 @@ def main(argv: list[str] | None = None) -> dict:
     if args.plot is not None:
         record["figures"] = [str(p) for p in plot(args.plot, record["points"], record)]
     m = record["machine"]
-    print(f"\n{m['cpus']} CPUs, {m['processor'] or m['machine']}, jax {record['jax']}")
+    env = "workers' XLA environment" if worker_env else "this process's XLA environment"
+    print(f"\n{m['cpus']} CPUs, {m['processor'] or m['machine']}, jax {record['jax']}, {env}")
     print(json.dumps(record))
     return record
 

@@ -37,7 +37,7 @@ def test_tiny_grid_reports_every_point_and_plots(tmp_path):
         assert p["scenario"] == "arm-admittance/fig2" and p["batch"] == p["padded_lanes"] == 64
         for key in ("prepare_s_per_trial", "simulate_s_per_trial", "warmup_s"):
             assert math.isfinite(p[key]) and p[key] > 0, (key, p)
-    assert record["skipped"] == [] and record["machine"]["cpus"] >= 1
+    assert record["skipped"] == [] and record["machine"]["cpus"] >= 1 and record["worker_env"]
     for name in ("scaling_trials.png", "scaling_horizon.png"):
         assert (tmp_path / name).stat().st_size > 10_000
     assert not (tmp_path / "scaling_workers.png").exists()
