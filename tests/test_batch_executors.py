@@ -3,6 +3,7 @@ LocalCluster killed with SIGKILL resumes to the numbers of an uninterrupted one.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -110,6 +111,51 @@ def test_cli_compiles_once_ahead_of_the_workers(tmp_path):
     script = cli_script(tmp_path / "run_mc2.py", [*argv, "--out", str(warm), "--no-progress"])
     subprocess.run([sys.executable, str(script)], env=env, check=True, timeout=600)
     manifest = mc.load_manifest(warm)
-    assert manifest["sessions"][-1]["compiled_ahead"]["program"] == "persistent cache"
+    assert manifest["sessions"][-1]["compiled_ahead"]["program"] == "cache"
     assert all("wait" in c["stages_s"] for c in manifest["chunks"].values())
     assert_same_arrays(arrays(warm), arrays(ref.out_dir))
+
+
+LIBRARY_RUN = """
+import json, sys
+from fixedtime.batch.ahead import adopt_worker_env
+adopt_worker_env()
+from fixedtime import batch as mc
+from fixedtime.batch.ahead import first_batch
+from fixedtime.batch.executors import ChunkTask
+from fixedtime.scenarios.registry import prepare
+from fixedtime.sim.loop import simulate_batch
+
+if __name__ == "__main__":
+    short = {"t_final": 0.3, "output_dt": 0.01}
+    args = mc.monte_carlo_args("arm-admittance/fig2", 16, chunk=8, batch=8, overrides=short)
+    config = prepare(args.scenario, args.controller, args.overrides)[3].config
+    simulate_batch(*first_batch(ChunkTask(args, 0, 0, 8, config)), config, split=False)
+    res = mc.run_montecarlo("arm-admittance/fig2", 16, chunk=8, batch=8, workers=1,
+                            overrides=short, out_dir=sys.argv[1], progress=False)
+    ahead = res.manifest["sessions"][-1]["compiled_ahead"]
+    print(json.dumps({"counts": res.counts, "ahead": ahead}))
+"""
+
+
+@pytest.mark.slow  # a LocalCluster start-up
+def test_a_library_run_after_the_same_program_ran_in_memory(tmp_path):
+    """A script that ran the batch's program itself (loaded from the persistent cache on
+    its second run), then a Monte Carlo run: the compile ahead finds the program in JAX's
+    memory, where it serializes without its kernels (handed over, the workers failed with
+    "Function ... not found"), so it is not handed over; every trial completes, equal to
+    a synchronous run."""
+    script = tmp_path / "library_run.py"
+    script.write_text(LIBRARY_RUN)
+    env = {**os.environ, "FIXEDTIME_JAX_CACHE": str(tmp_path / "cache")}
+    ref = mc.run_montecarlo(FIG2, 16, chunk=8, batch=8, out_dir=tmp_path / "sync", **SYNC)
+    for run in ("cold", "warm"):
+        out = tmp_path / run
+        proc = subprocess.run(
+            [sys.executable, str(script), str(out)], env=env, check=True, timeout=600,
+            stdout=subprocess.PIPE, text=True,
+        )  # fmt: skip
+        record = json.loads(proc.stdout.strip().splitlines()[-1])
+        assert record["counts"]["completed"] == 16, record
+        assert record["ahead"]["program"] == "cache", record
+        assert_same_arrays(arrays(out), arrays(ref.out_dir))

@@ -95,14 +95,15 @@ def first_batch(task: Any) -> tuple[Any, np.ndarray]:
 
 
 PROGRAM = "program.pkl"  # beside the flag file: jax's serialized executable and pytrees
-_CACHE_HIT = "/jax/compilation_cache/cache_hits"  # jax.monitoring's event
+_CACHE_HIT = "/jax/compilation_cache/cache_hits"  # jax.monitoring's events
+_COMPILED = "/jax/core/compile/backend_compile_duration"  # a compile or a cache read
 
 
 def load_ahead(exps: list, batch: int, config: Any, flag: Path) -> bool:
     """In a worker: wait for the driver's compile (its flag file), then load its program
     for :func:`fixedtime.sim.loop.simulate_batch`; whether it is loaded (False: the driver
-    found it in the persistent cache, or failed, and this worker's call traces it and
-    loads or compiles it). Once per process: a later chunk finds the program loaded."""
+    found it in a cache, or failed, and this worker's call traces it and loads or compiles
+    it). Once per process: a later chunk finds the program loaded."""
     lp, xs = _first_lanes(exps, batch)
     if has_program(lp, xs, config):
         return True
@@ -135,32 +136,36 @@ class CompileAhead:
         import jax
         from jax.experimental.serialize_executable import serialize
 
-        hits = []
+        seen: set[str] = set()
 
-        def listen(event: str, **_: Any) -> None:
-            if event == _CACHE_HIT and threading.current_thread() is self._thread:
-                hits.append(event)
+        def listen(event: str, *_: Any, **__: Any) -> None:
+            if threading.current_thread() is self._thread:
+                seen.add(event)
 
         t0 = time.perf_counter()
         jax.monitoring.register_event_listener(listen)
+        jax.monitoring.register_event_duration_secs_listener(listen)
         try:
             lowered = lower_batch(*first_batch(task), task.config)
             self.traced.set()
             compiled = lowered.compile()
-            # a program loaded from the persistent cache serializes without its kernels
-            # (measured, jax 0.10.2: "Function ... not found" where it is run): then the
-            # workers trace it and load it from that cache themselves
-            if not hits:
+            # only a program XLA compiled here serializes whole: one loaded from the
+            # persistent cache (or, in a process that ran it before, from JAX's memory)
+            # serializes without its kernels (measured, jax 0.10.2: "Function ... not
+            # found" where it is run); then the workers trace it and load it themselves
+            fresh = _COMPILED in seen and _CACHE_HIT not in seen
+            if fresh:
                 program = self.dir / PROGRAM
                 program.with_suffix(".tmp").write_bytes(pickle.dumps(serialize(compiled)))
                 program.with_suffix(".tmp").replace(program)
-            source = "persistent cache" if hits else "compiled"
+            source = "compiled" if fresh else "cache"
             self.record = {"wall_s": round(time.perf_counter() - t0, 3), "program": source}
         except Exception as exc:  # noqa: BLE001 - the workers compile instead
             self.record = {"failed": f"{type(exc).__name__}: {exc}"}
         finally:
             self.traced.set()
             jax.monitoring.unregister_event_listener(listen)
+            jax.monitoring.unregister_event_duration_listener(listen)
             with contextlib.suppress(OSError):  # removed already: the run has ended
                 self.flag.touch()
 
