@@ -136,7 +136,7 @@ def workers_point(args: argparse.Namespace, sc: SimpleNamespace, w: int, first: 
     load0 = load()
     root = Path(tempfile.mkdtemp(prefix="bench-scaling-"))
     try:
-        wall, _ = timed(
+        wall, res = timed(
             lambda: run_montecarlo(
                 sc.scenario,
                 args.worker_trials,
@@ -151,6 +151,8 @@ def workers_point(args: argparse.Namespace, sc: SimpleNamespace, w: int, first: 
         )
     finally:
         shutil.rmtree(root, ignore_errors=True)
+    if res.counts["errored"]:  # a run whose chunks failed is no throughput
+        raise SystemExit(f"{sc.scenario}, {w} worker(s): {res.counts} (chunks errored)")
     return {
         "scenario": sc.scenario,
         "controller": sc.controller,
