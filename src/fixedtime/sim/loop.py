@@ -409,9 +409,9 @@ def _takes(compiled: Any, args: tuple) -> bool:
     if tree != compiled.in_tree:
         return False
     infos = jax.tree_util.tree_leaves(compiled.args_info)
+    dtype = lambda x: x.dtype if hasattr(x, "dtype") else np.result_type(x)  # noqa: E731
     return all(
-        (i.shape, i.dtype) == (np.shape(x), np.result_type(x))
-        for i, x in zip(infos, leaves, strict=True)
+        (i.shape, i.dtype) == (np.shape(x), dtype(x)) for i, x in zip(infos, leaves, strict=True)
     )
 
 
