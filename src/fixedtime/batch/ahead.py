@@ -97,6 +97,9 @@ def first_batch(task: Any) -> tuple[Any, np.ndarray]:
 PROGRAM = "program.pkl"  # beside the flag file: jax's serialized executable and pytrees
 _CACHE_HIT = "/jax/compilation_cache/cache_hits"  # jax.monitoring's events
 _COMPILED = "/jax/core/compile/backend_compile_duration"  # a compile or a cache read
+# a worker process's loaded programs by flag (None: the driver wrote none), read once: a
+# chunk whose first batch the program does not take (a sweep's static key) reads no file
+_PROGRAMS: dict[Path, Any] = {}
 
 
 def load_ahead(exps: list, batch: int, config: Any, flag: Path) -> bool:
@@ -107,15 +110,22 @@ def load_ahead(exps: list, batch: int, config: Any, flag: Path) -> bool:
     lp, xs = _first_lanes(exps, batch)
     if has_program(lp, xs, config):
         return True
-    wait_for_file(flag, WAIT_S)
-    program = flag.with_name(PROGRAM)
-    if not program.exists():
-        return False
+    if flag not in _PROGRAMS:
+        wait_for_file(flag, WAIT_S)
+        _PROGRAMS[flag] = _read_program(flag.with_name(PROGRAM))
+    compiled = _PROGRAMS[flag]
+    return compiled is not None and adopt_program(compiled, lp, xs, config)
+
+
+def _read_program(path: Path) -> Any:
+    """The driver's program (a ``jax.stages.Compiled``), or None if it wrote none."""
+    if not path.exists():
+        return None
     from jax.experimental.serialize_executable import deserialize_and_load
 
     # our own driver's file, in its private (0700) directory
-    executable, in_tree, out_tree = pickle.loads(program.read_bytes())
-    return adopt_program(deserialize_and_load(executable, in_tree, out_tree), lp, xs, config)
+    executable, in_tree, out_tree = pickle.loads(path.read_bytes())
+    return deserialize_and_load(executable, in_tree, out_tree)
 
 
 class CompileAhead:
