@@ -12,13 +12,18 @@ from __future__ import annotations
 import os
 
 
-def _host_devices() -> int:
-    """CPU cores this process may use (FIXEDTIME_HOST_DEVICES overrides; 1 disables)."""
-    if "FIXEDTIME_HOST_DEVICES" in os.environ:
-        return max(1, int(os.environ["FIXEDTIME_HOST_DEVICES"]))
+def usable_cores() -> int:
+    """CPU cores this process may use (its affinity where the OS has one)."""
     if hasattr(os, "sched_getaffinity"):
         return len(os.sched_getaffinity(0))
     return os.cpu_count() or 1
+
+
+def _host_devices() -> int:
+    """XLA host devices: the usable cores (FIXEDTIME_HOST_DEVICES overrides; 1 disables)."""
+    if "FIXEDTIME_HOST_DEVICES" in os.environ:
+        return max(1, int(os.environ["FIXEDTIME_HOST_DEVICES"]))
+    return usable_cores()
 
 
 # One XLA host device per usable core, so that batched simulations (simulate_batch) are

@@ -40,11 +40,7 @@ def _index(root: Path) -> None:
 def _interrupted(exc: KeyboardInterrupt, out: Path, keys: list[str]) -> None:
     from fixedtime.report.reproduce import ReproductionInterrupted
 
-    what = (
-        f"{exc.paper}, while {exc.doing}"
-        if isinstance(exc, ReproductionInterrupted)
-        else "between papers"
-    )
+    what = exc.what if isinstance(exc, ReproductionInterrupted) else "between papers"
     typer.echo(
         f"\ninterrupted: {what}. Runs already written under {out}/<paper>/runs stay readable "
         "(an unfinished run says so in its run.json's status). Continue with "
@@ -71,27 +67,39 @@ def reproduce(
             min=0,
         ),
     ] = CLAIMS_TRIALS,
+    jobs: Annotated[
+        int | None,
+        typer.Option(
+            help="Papers reproduced at once, each in its own process on one core (default: "
+            "the usable cores); 1 runs them one after the other in this process.",
+            min=1,
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
     """Regenerate a paper's figures and tables and a report of its claims."""
-    from fixedtime.report.reproduce import REPRODUCTIONS, reproduce_paper
+    from fixedtime import usable_cores
+    from fixedtime.report.reproduce import REPRODUCTIONS, ReproductionFailed, reproduce_papers
 
     keys = sorted(REPRODUCTIONS) if paper == "all" else [paper]
     for key in keys:
         if key not in REPRODUCTIONS:
             _fail(f"unknown paper {key!r}; valid: all, {', '.join(sorted(REPRODUCTIONS))}")
     failed = []
+    mode = "resume" if resume else "simulate"
+    n_jobs = min(len(keys), jobs if jobs is not None else usable_cores())
     try:
-        for key in keys:
-            mode = "resume" if resume else "simulate"
-            summary = reproduce_paper(
-                key, out / key, mode=mode, progress=progress, claims_trials=claims_trials
-            )
+        for key, summary in reproduce_papers(keys, out, mode, progress, claims_trials, n_jobs):
             typer.echo(summary.text)
             if not summary.ok:
                 failed.append(key)
     except KeyboardInterrupt as exc:
         _index(out)
         _interrupted(exc, out, keys)
+    except ReproductionFailed as exc:
+        _index(out)
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(code=1) from exc
     _index(out)
     if failed:
         typer.echo(f"claims not reproduced in: {', '.join(failed)} (see the reports)", err=True)

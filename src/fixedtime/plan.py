@@ -280,14 +280,14 @@ def probe(
         loops, x0s = stack([loop] * lanes), np.stack([x0] * lanes)
 
         def call() -> Any:
-            return simulate_batch(loops, x0s, cfg)
+            return simulate_batch(loops, x0s, cfg, split=False)
 
         width = lanes
     elif exp.batched:
         width = np.asarray(exp.x0).shape[0]
 
         def call() -> Any:
-            return simulate_batch(exp.loop, exp.x0, cfg)
+            return simulate_batch(exp.loop, exp.x0, cfg, split=False)
 
     else:
         width = 1

@@ -32,7 +32,8 @@ def format_seconds(seconds: float) -> str:
 
 
 class Progress:
-    """``total`` units of ``desc`` (``None``: unknown, no ETA); ``enabled=False`` is silent."""
+    """``total`` units of ``desc`` (``None``: unknown, no ETA); ``enabled=False`` is silent;
+    ``bar``: a tqdm bar (default: when ``stream`` is a terminal) or plain lines."""
 
     def __init__(
         self,
@@ -42,6 +43,7 @@ class Progress:
         enabled: bool = True,
         stream: IO[str] | None = None,
         initial: int = 0,
+        bar: bool | None = None,
     ) -> None:
         self.desc, self.total, self.unit, self.enabled = desc, total, unit, enabled
         self.stream = stream if stream is not None else sys.stderr
@@ -51,7 +53,7 @@ class Progress:
         self._detail = ""
         self._t0 = time.perf_counter()
         self._bar: Any = None
-        if enabled and _is_terminal(self.stream):
+        if enabled and (_is_terminal(self.stream) if bar is None else bar):
             from tqdm.auto import tqdm
 
             self._bar = tqdm(

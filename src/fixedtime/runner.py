@@ -117,9 +117,10 @@ def versions() -> dict[str, str]:
 
 
 def simulate_experiment(exp: Experiment, attrs: Mapping[str, Any] | None = None) -> xr.Dataset:
-    """Simulate and assemble the Dataset (trials batched with vmap when ``exp.batched``)."""
+    """Simulate and assemble the Dataset (trials batched with vmap when ``exp.batched``, as
+    one single-device program: the same numbers on any number of cores)."""
     if exp.batched:
-        out = simulate_batch(exp.loop, exp.x0, exp.config)
+        out = simulate_batch(exp.loop, exp.x0, exp.config, split=False)
     else:
         out = simulate(exp.loop, exp.x0, exp.config)
     loop = exp.loop

@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import importlib
 import json
+import os
+import sys
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from fixedtime.report.claims import Claim, claims_frame  # noqa: F401  (re-exported)
 
@@ -54,11 +58,16 @@ REPRODUCTIONS: dict[str, str] = dict(_MODULES)
 
 
 class ReproductionInterrupted(KeyboardInterrupt):
-    """Ctrl-C during a reproduction: which paper, and what it was doing."""
+    """Ctrl-C during a reproduction: which paper, and what it was doing (``more``: the
+    other papers interrupted with it, as ``(paper, doing)``, when they ran in parallel)."""
 
-    def __init__(self, paper: str, doing: str) -> None:
-        super().__init__(f"{paper}: {doing}")
-        self.paper, self.doing = paper, doing
+    def __init__(self, paper: str, doing: str, more: tuple[tuple[str, str], ...] = ()) -> None:
+        super().__init__(paper, doing, more)
+        self.paper, self.doing, self.more = paper, doing, tuple(more)
+
+    @property
+    def what(self) -> str:
+        return "; ".join(f"{p}, while {d}" for p, d in ((self.paper, self.doing), *self.more))
 
 
 def reproduce_paper(
@@ -67,11 +76,13 @@ def reproduce_paper(
     mode: str = "simulate",
     progress: bool = False,
     claims_trials: int | None = None,
+    bar: bool | None = None,
 ) -> Summary:
     """Reproduce paper ``key`` into ``out_dir`` (``mode``: simulate, replay the saved runs,
     or resume: simulate only what is not saved), then write its ``summary.json``.
     ``claims_trials``: N of the claims distribution (default
-    :data:`~fixedtime.report.spread.CLAIMS_TRIALS`; a replay reuses the saved N)."""
+    :data:`~fixedtime.report.spread.CLAIMS_TRIALS`; a replay reuses the saved N);
+    ``bar``: progress as a bar or as lines (default: a bar on a terminal)."""
     from fixedtime.progress import Progress
     from fixedtime.report.index import write_summary
     from fixedtime.report.runs import Runs
@@ -86,8 +97,8 @@ def reproduce_paper(
     if claims_trials < 0:
         raise ValueError(f"claims_trials must be >= 0, got {claims_trials}")
     t0 = time.perf_counter()
-    with Progress(key, total=module.N_RUNS, enabled=progress) as bar:
-        runs = Runs(key, mode, bar)  # type: ignore[arg-type]
+    with Progress(key, total=module.N_RUNS, enabled=progress, bar=bar) as shown:
+        runs = Runs(key, mode, shown)  # type: ignore[arg-type]
         try:
             summary: Summary = module.reproduce(out, runs, claims_trials=claims_trials)
             wall = time.perf_counter() - t0
@@ -95,5 +106,174 @@ def reproduce_paper(
             write_summary(out, key, summary, wall, mode)
         except KeyboardInterrupt as exc:
             raise ReproductionInterrupted(key, runs.doing) from exc
-        bar.write(f"[{key}] done in {wall:.1f} s")
+        shown.write(f"[{key}] done in {wall:.1f} s")
     return summary
+
+
+# Cold wall time of each reproduction, one process on the 2-core reference machine
+# (docs/benchmarks.md, "Session 8"): papers in parallel start with the longest, so that
+# the processes finish close together (longest processing time first).
+COLD_WALL_S = {
+    "space-manipulator": 394.0,
+    "quadrotor": 237.0,
+    "uvms": 171.0,
+    "formation": 117.0,
+    "arm-admittance": 66.0,
+}
+
+
+def _child(
+    key: str,
+    module: str,
+    out_dir: Path,
+    mode: str,
+    progress: bool,
+    claims_trials: int | None,
+    queue: Any,
+) -> None:
+    """One paper (``key``, its reproduction ``module``) in its own process: the Monte Carlo
+    workers' XLA environment (one device, no intra-op threads: the process keeps to one
+    core), the outcome on ``queue``."""
+    import traceback
+
+    from fixedtime.batch.ahead import adopt_worker_env
+
+    REPRODUCTIONS[key] = module
+    try:
+        adopt_worker_env()
+        summary = reproduce_paper(key, out_dir, mode, progress, claims_trials, bar=False)
+    except ReproductionInterrupted as exc:
+        queue.put((key, "interrupted", exc.doing))
+    except KeyboardInterrupt:
+        queue.put((key, "interrupted", "starting"))
+    except BaseException:
+        queue.put((key, "error", traceback.format_exc()))
+    else:
+        queue.put((key, "done", summary))
+
+
+class ReproductionFailed(RuntimeError):
+    """A paper's process raised or died; the others ran to their end."""
+
+
+def reproduce_papers(
+    keys: list[str],
+    out_root: str | Path,
+    mode: str = "simulate",
+    progress: bool = False,
+    claims_trials: int | None = None,
+    jobs: int = 1,
+) -> Iterator[tuple[str, Summary]]:
+    """Each paper of ``keys`` into ``out_root/<key>`` (:func:`reproduce_paper`), yielding
+    ``(key, summary)`` as it finishes. ``jobs > 1`` runs that many papers at once, each
+    in its own process on one core, the longest first (:data:`COLD_WALL_S`). The results
+    are those of one process: every batch is one single-device program either way.
+    Ctrl-C stops every paper (each keeps what it wrote) and raises
+    :class:`ReproductionInterrupted` naming them; a paper whose process fails raises
+    :class:`ReproductionFailed` once the others are done."""
+    out = Path(out_root)
+    if jobs < 1:
+        raise ValueError(f"jobs must be >= 1, got {jobs}")
+    if jobs == 1 or len(keys) == 1:
+        for key in keys:
+            yield key, reproduce_paper(key, out / key, mode, progress, claims_trials)
+        return
+    import multiprocessing as mp
+    import queue as queues
+
+    ctx = mp.get_context("spawn")
+    results: Any = ctx.Queue()
+    waiting = sorted(keys, key=lambda k: -COLD_WALL_S.get(k, 0.0))
+    running: dict[str, Any] = {}
+    failed: list[str] = []
+    interrupted: list[tuple[str, str]] = []
+
+    def settle(key: str, status: str, payload: Any) -> tuple[str, Summary] | None:
+        running.pop(key).join()
+        if status == "done":
+            return key, payload
+        if status == "interrupted":
+            interrupted.append((key, payload))
+        else:
+            print(f"[{key}] failed:\n{payload}", file=sys.stderr, flush=True)
+            failed.append(key)
+        return None
+
+    try:
+        while waiting or running:
+            while waiting and len(running) < jobs and not interrupted:
+                key = waiting.pop(0)
+                proc = ctx.Process(
+                    target=_child,
+                    args=(
+                        key,
+                        REPRODUCTIONS[key],
+                        out / key,
+                        mode,
+                        progress,
+                        claims_trials,
+                        results,
+                    ),  # fmt: skip
+                    name=f"fixedtime-reproduce-{key}",
+                )
+                proc.start()
+                running[key] = proc
+            if not running:
+                break
+            try:
+                done = settle(*results.get(timeout=1.0))
+            except queues.Empty:
+                for key, proc in list(running.items()):
+                    if not proc.is_alive() and proc.exitcode != 0:
+                        running.pop(key)
+                        print(f"[{key}] its process ended with exit code {proc.exitcode}",
+                              file=sys.stderr, flush=True)  # fmt: skip
+                        failed.append(key)
+                continue
+            if done is not None:
+                yield done
+    except KeyboardInterrupt:
+        waiting.clear()
+        yield from _stop(running, results, interrupted)
+        interrupted = interrupted or [("between papers", "starting the next")]
+    if interrupted:
+        (paper, doing), *more = interrupted
+        raise ReproductionInterrupted(paper, doing, tuple(more))
+    if failed:
+        raise ReproductionFailed(f"reproduction failed in: {', '.join(failed)} (see above)")
+
+
+def _stop(
+    running: dict[str, Any], results: Any, interrupted: list[tuple[str, str]]
+) -> list[tuple[str, Summary]]:
+    """After Ctrl-C: every running paper stops and says where (its process had the same
+    SIGINT from the terminal; after 5 s it is sent one, after 60 s more it is terminated).
+    Returns the summaries of papers that finished meanwhile."""
+    import queue as queues
+    import signal
+
+    finished: list[tuple[str, Summary]] = []
+    steps = [(5.0, lambda p: os.kill(p.pid, signal.SIGINT)), (60.0, lambda p: p.terminate())]
+    deadline = time.monotonic() + steps[0][0]
+    while running:
+        try:
+            key, status, payload = results.get(timeout=0.5)
+        except queues.Empty:
+            for key, proc in list(running.items()):
+                if not proc.is_alive():
+                    running.pop(key)
+                    interrupted.append((key, f"stopping (exit code {proc.exitcode})"))
+            if running and time.monotonic() > deadline:
+                if not steps:
+                    break
+                _, act = steps.pop(0)
+                for proc in running.values():
+                    act(proc)
+                deadline = time.monotonic() + (steps[0][0] if steps else 10.0)
+            continue
+        running.pop(key).join()
+        if status == "done":
+            finished.append((key, payload))
+        else:
+            interrupted.append((key, payload if status == "interrupted" else "failing"))
+    return finished

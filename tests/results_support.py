@@ -1,0 +1,70 @@
+"""Two results trees compared number by number: every NetCDF time series, Zarr store and
+CSV table under both (wall-time columns and the documents aside). Empty: the same results."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from fixedtime.batch import open_trials
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    if a.shape != b.shape:
+        return False
+    if a.dtype.kind in "fc":
+        return bool(np.array_equal(a, b, equal_nan=True))
+    return bool(np.array_equal(a, b))
+
+
+def _datasets(a: xr.Dataset, b: xr.Dataset, name: str) -> list[str]:
+    diffs = []
+    for var in sorted(set(a.variables) | set(b.variables)):
+        if var not in a.variables or var not in b.variables:
+            diffs.append(f"{name}: {var} only in one")
+        elif "wall" not in var and not _same(a[var].values, b[var].values):
+            diffs.append(f"{name}: {var} differs")
+    return diffs
+
+
+def _tables(a: Path, b: Path, name: str) -> list[str]:
+    fa, fb = pd.read_csv(a), pd.read_csv(b)
+    keep = [c for c in fa.columns if "wall" not in c.lower()]
+    if list(fa.columns) != list(fb.columns):
+        return [f"{name}: columns differ"]
+    try:
+        pd.testing.assert_frame_equal(fa[keep], fb[keep], check_exact=True)
+    except AssertionError as exc:
+        return [f"{name}: {str(exc).splitlines()[0]}"]
+    return []
+
+
+def result_differences(a: Path, b: Path) -> list[str]:
+    """What differs between results trees ``a`` and ``b`` (paths relative to each)."""
+    files = {
+        p.relative_to(a)
+        for p in a.rglob("*")
+        if p.suffix in (".nc", ".csv") or p.name == "trials.zarr"
+    }
+    files_b = {
+        p.relative_to(b)
+        for p in b.rglob("*")
+        if p.suffix in (".nc", ".csv") or p.name == "trials.zarr"
+    }
+    diffs = [f"{p}: only in one tree" for p in sorted(files ^ files_b)]
+    for rel in sorted(files & files_b):
+        name = str(rel)
+        if "metrics.d" in rel.parts:
+            continue  # the per-chunk parts of metrics.csv
+        if rel.suffix == ".csv":
+            diffs += _tables(a / rel, b / rel, name)
+        elif rel.suffix == ".nc":
+            with xr.open_dataset(a / rel) as da, xr.open_dataset(b / rel) as db:
+                diffs += _datasets(da.load(), db.load(), name)
+        else:
+            with open_trials(a / rel.parent) as da, open_trials(b / rel.parent) as db:
+                diffs += _datasets(da.load(), db.load(), name)
+    return diffs
