@@ -1,0 +1,107 @@
+"""`fixedtime reproduce` as a user types it: one process against parallel papers, cold and
+warm compile cache.
+
+    python benchmarks/bench_reproduce.py [--papers all|KEY[,KEY...]] [--claims-trials N]
+        [--jobs 2] [--keep DIR]
+
+Runs, in this order, each as a child process `fixedtime reproduce PAPERS --out DIR
+--no-progress --claims-trials N` timed from outside (wall, and the user + system CPU of
+the command and its children from ``resource.getrusage``):
+
+1. ``serial_cold``: ``--jobs 1`` (every paper in one process, one after the other) with a
+   fresh, empty ``FIXEDTIME_JAX_CACHE``;
+2. ``parallel_cold``: ``--jobs JOBS`` with another fresh cache;
+3. ``parallel_warm``: the same command again on the cache the second run filled (the
+   second run a user makes).
+
+Each run writes into its own directory under a temporary root (``--keep DIR`` keeps them,
+so their results can be compared; the default deletes them at the end). Prints a table,
+then one JSON line with the walls, the CPU seconds, the ratios ``serial_cold /
+parallel_cold`` (issue 12's target: >= 2) and ``parallel_cold / parallel_warm`` (>= 3),
+the per-paper ``reproduce_wall_s`` of each run's summary.json, the load before each run,
+the cores and the date. A full `all` takes about 35 minutes on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+FIXEDTIME = Path(sys.executable).with_name("fixedtime")
+
+
+def children_cpu_s() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def run(papers: str, out: Path, cache: Path, jobs: int, claims_trials: int) -> dict:
+    cmd = [str(FIXEDTIME), "reproduce", papers, "--out", str(out), "--no-progress"]
+    cmd += ["--claims-trials", str(claims_trials), "--jobs", str(jobs)]
+    env = {**os.environ, "FIXEDTIME_JAX_CACHE": str(cache)}
+    load = os.getloadavg()[0]
+    cpu0, t0 = children_cpu_s(), time.perf_counter()
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    wall, cpu = time.perf_counter() - t0, children_cpu_s() - cpu0
+    if proc.returncode != 0:
+        sys.exit(f"{' '.join(cmd)} exited {proc.returncode}:\n{proc.stderr[-3000:]}")
+    walls = {
+        p.parent.name: json.loads(p.read_text()).get("reproduce_wall_s")
+        for p in sorted(out.glob("*/summary.json"))
+    }
+    return {"wall_s": wall, "cpu_s": cpu, "load_before": load, "papers_wall_s": walls}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--papers", default="all")
+    ap.add_argument("--claims-trials", type=int, default=64)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--keep", type=Path, default=None)
+    args = ap.parse_args()
+    if args.jobs < 2:
+        sys.exit("--jobs must be >= 2: the parallel runs are compared with --jobs 1")
+    root = args.keep or Path(tempfile.mkdtemp(prefix="bench_reproduce_"))
+    root.mkdir(parents=True, exist_ok=True)
+    plan = [
+        ("serial_cold", "cache_serial", 1),
+        ("parallel_cold", "cache_parallel", args.jobs),
+        ("parallel_warm", "cache_parallel", args.jobs),
+    ]
+    runs = {}
+    for name, cache, jobs in plan:
+        out = root / name
+        shutil.rmtree(out, ignore_errors=True)
+        runs[name] = run(args.papers, out, root / cache, jobs, args.claims_trials)
+        r = runs[name]
+        print(f"{name:<14} {r['wall_s']:8.1f} s wall {r['cpu_s']:8.1f} CPU-s  "
+              f"load {r['load_before']:.1f}", flush=True)  # fmt: skip
+    if args.keep is None:
+        shutil.rmtree(root, ignore_errors=True)
+    w = {k: v["wall_s"] for k, v in runs.items()}
+    record = {
+        "benchmark": "reproduce",
+        "papers": args.papers,
+        "claims_trials": args.claims_trials,
+        "jobs": args.jobs,
+        "runs": runs,
+        "ratio_serial_cold_vs_parallel_cold": round(w["serial_cold"] / w["parallel_cold"], 3),
+        "ratio_parallel_cold_vs_parallel_warm": round(w["parallel_cold"] / w["parallel_warm"], 3),
+        "cpus": os.cpu_count(),
+        "machine": platform.processor() or platform.machine(),
+        "date": time.strftime("%Y-%m-%d"),
+    }
+    print(json.dumps(record))
+
+
+if __name__ == "__main__":
+    main()
