@@ -203,18 +203,9 @@ def reproduce_papers(
         while waiting or running:
             while waiting and len(running) < jobs and not interrupted:
                 key = waiting.pop(0)
+                task = (key, REPRODUCTIONS[key], out / key, mode, progress, claims_trials)
                 proc = ctx.Process(
-                    target=_child,
-                    args=(
-                        key,
-                        REPRODUCTIONS[key],
-                        out / key,
-                        mode,
-                        progress,
-                        claims_trials,
-                        results,
-                    ),  # fmt: skip
-                    name=f"fixedtime-reproduce-{key}",
+                    target=_child, args=(*task, results), name=f"fixedtime-reproduce-{key}"
                 )
                 proc.start()
                 running[key] = proc
