@@ -207,13 +207,19 @@ class Layout:
 
 
 def layout(scenario: Scenario, values: Mapping[str, Any], exp: Experiment) -> Layout:
-    """The log's layout from ``output_shapes`` on a three-sample grid, assembled with
-    :func:`~fixedtime.sim.results.to_dataset` and the scenario's ``derive`` hook."""
+    """The log's layout from ``output_shapes``, assembled on a three-sample grid with
+    :func:`~fixedtime.sim.results.to_dataset` and the scenario's ``derive`` hook. The
+    shapes are traced on the run's own grid: the trace that the run then reuses (a trace
+    on the short grid was a second one, 0.3-2 s a run)."""
     loop, x0, _ = _first(exp)
     cfg = short_config(exp.config, TEMPLATE_SAMPLES)
-    shapes = output_shapes(loop, x0, cfg)
-    zeros = jax.tree_util.tree_map(lambda s: np.zeros((1, *s.shape), s.dtype), shapes)
-    out = zeros._replace(time=np.asarray(cfg.times()))
+    shapes = output_shapes(loop, x0, exp.config)
+    rest = shapes._replace(time=None, signals=None)  # exit code, stop time, finiteness
+    zeros = jax.tree_util.tree_map(lambda s: np.zeros((1, *s.shape), s.dtype), rest)
+    signals = {
+        k: np.zeros((1, TEMPLATE_SAMPLES, *s.shape[1:]), s.dtype) for k, s in shapes.signals.items()
+    }
+    out = zeros._replace(time=np.asarray(cfg.times()), signals=signals)
     ds = to_dataset(out, loop, cfg, None, batched=True)
     if scenario.derive is not None:
         ds = scenario.derive(ds, values)

@@ -29,7 +29,6 @@ import xarray as xr
 
 from fixedtime.batch.plans import MonteCarloArgs
 from fixedtime.batch.simulate import _drop_parameters, derived_trials
-from fixedtime.plan import TEMPLATE_SAMPLES, short_config
 from fixedtime.runner import versions
 from fixedtime.scenarios.registry import Experiment, Scenario
 from fixedtime.settings import SettingError
@@ -96,9 +95,8 @@ def _template(
     """A one-trial Dataset with the shapes, coords and units of every signal (shapes from
     ``jax.eval_shape``). Its derive hook runs on ``batch`` padded lanes, as a chunk's does:
     the same program, which the workers then load from the persistent cache."""
-    # traced on the plan's three-sample grid (the same trace, cached), then grown to the
-    # run's samples: a second trace on the full grid cost ~2 s of the driver's start
-    shapes = output_shapes(exp.loop, exp.x0, short_config(exp.config, TEMPLATE_SAMPLES))
+    # traced on the run's grid, as the plan traces it (the same trace, cached)
+    shapes = output_shapes(exp.loop, exp.x0, exp.config)
     zeros = jax.tree_util.tree_map(lambda s: np.zeros((1, *s.shape), s.dtype), shapes)
     n = exp.config.n_outputs
     signals = {k: np.zeros((1, n, *s.shape[1:]), s.dtype) for k, s in shapes.signals.items()}
