@@ -87,3 +87,23 @@ def test_ctrl_c_in_reproduce_exits_130_and_says_how_to_continue(monkeypatch, tmp
     assert r.exit_code == 130
     assert "interrupted: arm-admittance, while simulating fig2/tsm" in r.output
     assert "--resume" in r.output and f"fixedtime report {tmp_path}" in r.output
+
+
+def test_simulate_starts_a_saved_store_afresh_and_resume_reads_it(tmp_path):
+    """`reproduce` without --resume simulates its Monte Carlo stores again (a store left by
+    an earlier run, perhaps of other code, is not read back); with --resume it is."""
+    from fixedtime.batch import load_manifest
+
+    out = tmp_path / "arm-admittance" / "runs" / "claims" / "nsft"
+    kw = {"seed": 0, "scheduler": "synchronous", "overrides": SHORT}
+    first = Runs("arm-admittance").montecarlo("arm-admittance/fig2", 4, out, **kw)
+    (out / "metrics.d" / "stray.csv").write_text("left by an older run\n")
+    again = Runs("arm-admittance")
+    second = again.montecarlo("arm-admittance/fig2", 4, out, **kw)
+    assert again.simulated == ["claims/nsft"]
+    assert len(load_manifest(out)["sessions"]) == 1  # a new store, not a resumed one
+    assert not (out / "metrics.d" / "stray.csv").exists()
+    xr.testing.assert_identical(first, second)
+    resumed = Runs("arm-admittance", "resume")
+    resumed.montecarlo("arm-admittance/fig2", 4, out, **kw)
+    assert resumed.loaded == ["claims/nsft"] and resumed.simulated == []

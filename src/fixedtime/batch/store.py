@@ -17,6 +17,7 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import os
+import shutil
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -207,6 +208,17 @@ def _sampler_name(scenario: Scenario) -> str | None:
 def load_manifest(out_dir: Path) -> dict | None:
     path = out_dir / MANIFEST
     return json.loads(path.read_text()) if path.exists() else None
+
+
+def remove_run(out_dir: Path) -> None:
+    """Delete the Monte Carlo run in ``out_dir`` (its manifest first, so that a removal cut
+    short never leaves a store that claims to be complete); other files stay."""
+    out = Path(out_dir)
+    (out / MANIFEST).unlink(missing_ok=True)
+    for name in (STORE, "metrics.d"):
+        shutil.rmtree(out / name, ignore_errors=True)
+    for name in ("metrics.csv", "summary.csv"):
+        (out / name).unlink(missing_ok=True)
 
 
 def check_arguments(manifest: dict, args: MonteCarloArgs, out_dir: Path) -> None:

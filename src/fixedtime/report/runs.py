@@ -147,9 +147,11 @@ class Runs:
         self, scenario_id: str, n_trials: int, out_dir: Path, **kwargs: Any
     ) -> xr.Dataset:
         """The trials of ``run_montecarlo(scenario_id, n_trials, out_dir=out_dir, **kwargs)``,
-        loaded into memory; replay reads the saved store if it is complete and made with
+        loaded into memory. Simulate starts the store afresh (as it simulates every single
+        run again); replay and resume read the saved store if it is complete and made with
         the same arguments."""
         from fixedtime.batch import run_montecarlo
+        from fixedtime.batch.store import remove_run
 
         out, label = Path(out_dir), _label(Path(out_dir))
         if self.mode != "simulate":
@@ -164,6 +166,8 @@ class Runs:
                 self.progress.advance(stage="done", detail=label)
                 return ds
         self.stage("simulating", f"{label} ({n_trials} trials)")
+        if self.mode == "simulate":  # every run again, a saved store too (resume reuses it)
+            remove_run(out)
         mc = run_montecarlo(scenario_id, n_trials, out_dir=out, progress=False, **kwargs)
         ds = mc.open().load()
         self.simulated.append(label)
