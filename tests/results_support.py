@@ -44,16 +44,15 @@ def _tables(a: Path, b: Path, name: str) -> list[str]:
 
 def result_differences(a: Path, b: Path) -> list[str]:
     """What differs between results trees ``a`` and ``b`` (paths relative to each)."""
-    files = {
-        p.relative_to(a)
-        for p in a.rglob("*")
-        if p.suffix in (".nc", ".csv") or p.name == "trials.zarr"
-    }
-    files_b = {
-        p.relative_to(b)
-        for p in b.rglob("*")
-        if p.suffix in (".nc", ".csv") or p.name == "trials.zarr"
-    }
+
+    def results(root: Path) -> set[Path]:
+        return {
+            p.relative_to(root)
+            for p in root.rglob("*")
+            if p.suffix in (".nc", ".csv") or p.name == "trials.zarr"
+        }
+
+    files, files_b = results(a), results(b)
     diffs = [f"{p}: only in one tree" for p in sorted(files ^ files_b)]
     for rel in sorted(files & files_b):
         name = str(rel)

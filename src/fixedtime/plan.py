@@ -206,6 +206,18 @@ class Layout:
     carry: int  # the scan's carried state, one trial
 
 
+def zero_output(loop: Any, x0: Any, cfg: SimConfig, grid: SimConfig) -> Any:
+    """Zeros shaped like one trial's output (a leading trial axis of 1) of the run on
+    ``cfg``, on the time grid of ``grid``. Shapes from :func:`output_shapes` traced on
+    ``cfg`` itself: the trace that the run then reuses, nothing allocated for its grid."""
+    shapes = output_shapes(loop, x0, cfg)
+    rest = shapes._replace(time=None, signals=None)  # exit code, stop time, finiteness
+    zeros = jax.tree_util.tree_map(lambda s: np.zeros((1, *s.shape), s.dtype), rest)
+    n = grid.n_outputs
+    signals = {k: np.zeros((1, n, *s.shape[1:]), s.dtype) for k, s in shapes.signals.items()}
+    return zeros._replace(time=np.asarray(grid.times()), signals=signals)
+
+
 def layout(scenario: Scenario, values: Mapping[str, Any], exp: Experiment) -> Layout:
     """The log's layout from ``output_shapes``, assembled on a three-sample grid with
     :func:`~fixedtime.sim.results.to_dataset` and the scenario's ``derive`` hook. The
@@ -213,14 +225,7 @@ def layout(scenario: Scenario, values: Mapping[str, Any], exp: Experiment) -> La
     on the short grid was a second one, 0.3-2 s a run)."""
     loop, x0, _ = _first(exp)
     cfg = short_config(exp.config, TEMPLATE_SAMPLES)
-    shapes = output_shapes(loop, x0, exp.config)
-    rest = shapes._replace(time=None, signals=None)  # exit code, stop time, finiteness
-    zeros = jax.tree_util.tree_map(lambda s: np.zeros((1, *s.shape), s.dtype), rest)
-    signals = {
-        k: np.zeros((1, TEMPLATE_SAMPLES, *s.shape[1:]), s.dtype) for k, s in shapes.signals.items()
-    }
-    out = zeros._replace(time=np.asarray(cfg.times()), signals=signals)
-    ds = to_dataset(out, loop, cfg, None, batched=True)
+    ds = to_dataset(zero_output(loop, x0, exp.config, cfg), loop, cfg, None, batched=True)
     if scenario.derive is not None:
         ds = scenario.derive(ds, values)
     n = ds.sizes["time"]

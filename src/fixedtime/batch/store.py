@@ -23,17 +23,17 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import jax
 import numpy as np
 import pandas as pd
 import xarray as xr
 
 from fixedtime.batch.plans import MonteCarloArgs
 from fixedtime.batch.simulate import _drop_parameters, derived_trials
+from fixedtime.plan import zero_output
 from fixedtime.runner import versions
 from fixedtime.scenarios.registry import Experiment, Scenario
 from fixedtime.settings import SettingError
-from fixedtime.sim.loop import SimConfig, output_shapes
+from fixedtime.sim.loop import SimConfig
 from fixedtime.sim.results import to_dataset, to_jsonable
 
 FORMAT = "fixedtime-montecarlo/1"
@@ -96,12 +96,7 @@ def _template(
     """A one-trial Dataset with the shapes, coords and units of every signal (shapes from
     ``jax.eval_shape``). Its derive hook runs on ``batch`` padded lanes, as a chunk's does:
     the same program, which the workers then load from the persistent cache."""
-    # traced on the run's grid, as the plan traces it (the same trace, cached)
-    shapes = output_shapes(exp.loop, exp.x0, exp.config)
-    zeros = jax.tree_util.tree_map(lambda s: np.zeros((1, *s.shape), s.dtype), shapes)
-    n = exp.config.n_outputs
-    signals = {k: np.zeros((1, n, *s.shape[1:]), s.dtype) for k, s in shapes.signals.items()}
-    out = zeros._replace(time=np.asarray(exp.config.times()), signals=signals)
+    out = zero_output(exp.loop, exp.x0, exp.config, exp.config)  # the plan's trace, cached
     ds = to_dataset(out, exp.loop, exp.config, None, batched=True)
     ds["sample"] = ("trial", np.array(["{}"], object))
     return _drop_parameters(derived_trials(scenario, ds, [values], batch))
