@@ -2,7 +2,7 @@
 warm compile cache.
 
     python benchmarks/bench_reproduce.py [--papers all|KEY[,KEY...]] [--claims-trials N]
-        [--jobs 2] [--keep DIR]
+        [--jobs 2] [--keep DIR] [--serial-wall-s S]
 
 Runs, in this order, each as a child process `fixedtime reproduce PAPERS --out DIR
 --no-progress --claims-trials N` timed from outside (wall, and the user + system CPU of
@@ -13,6 +13,9 @@ the command and its children from ``resource.getrusage``):
 2. ``parallel_cold``: ``--jobs JOBS`` with another fresh cache;
 3. ``parallel_warm``: the same command again on the cache the second run filled (the
    second run a user makes).
+
+``--serial-wall-s S`` skips the first run and compares with S seconds instead (a serial
+cold run measured before, at the commit a speed-up starts from; recorded as given).
 
 Each run writes into its own directory under a temporary root (``--keep DIR`` keeps them,
 so their results can be compared; the default deletes them at the end). Prints a table,
@@ -67,6 +70,13 @@ def main() -> None:
     ap.add_argument("--claims-trials", type=int, default=64)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--keep", type=Path, default=None)
+    ap.add_argument(
+        "--serial-wall-s",
+        type=float,
+        default=None,
+        help="skip the serial run and compare with this wall (a serial cold run measured "
+        "before, e.g. at the commit a speed-up starts from); recorded as given",
+    )
     args = ap.parse_args()
     if args.jobs < 2:
         sys.exit("--jobs must be >= 2: the parallel runs are compared with --jobs 1")
@@ -78,6 +88,9 @@ def main() -> None:
         ("parallel_warm", "cache_parallel", args.jobs),
     ]
     runs = {}
+    if args.serial_wall_s is not None:
+        plan = plan[1:]
+        runs["serial_cold"] = {"wall_s": args.serial_wall_s, "given": True}
     for name, cache, jobs in plan:
         out = root / name
         shutil.rmtree(out, ignore_errors=True)

@@ -3,8 +3,10 @@ batch = one by one, seed determinism, events on their times, divergence handling
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import ClassVar
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -14,7 +16,16 @@ import fixedtime  # noqa: F401  (float64)
 from fixedtime.core.pytree import pytree_dataclass, stack, static_field
 from fixedtime.core.seeding import trial_generators
 from fixedtime.core.validate import ParameterError
-from fixedtime.sim.loop import ClosedLoop, SimConfig, simulate, simulate_batch
+from fixedtime.sim.integrators import rk4_stage_loop, rk4_step
+from fixedtime.sim.loop import (
+    STAGE_LOOP_EQUATIONS,
+    ClosedLoop,
+    SimConfig,
+    _equations,
+    _loops_stages,
+    simulate,
+    simulate_batch,
+)
 from fixedtime.sim.results import to_dataset
 
 
@@ -128,24 +139,29 @@ def _loop(A=A_OSC, K=(0.0, 0.0), ki=0.0, dist=None):
     )
 
 
-def test_rk4_converges_at_order_four():
+@pytest.mark.parametrize("stages", ["unrolled", "loop"])
+def test_rk4_converges_at_order_four(stages):
     x0 = np.array([1.0, 0.0])
     exact = scipy.linalg.expm(np.array(A_OSC) * 2.0) @ x0
     errors = []
     dts = [0.1, 0.05, 0.025, 0.0125]
     for dt in dts:
-        out = simulate(_loop(), x0, SimConfig(t_final=2.0, dt=dt, output_dt=0.1))
+        cfg = SimConfig(t_final=2.0, dt=dt, output_dt=0.1, stages=stages)
+        out = simulate(_loop(), x0, cfg)
         errors.append(np.abs(np.asarray(out.signals["x"][-1]) - exact).max())
     slope = np.polyfit(np.log(dts), np.log(errors), 1)[0]
     assert 3.8 < slope < 4.2, (slope, errors)
 
 
-def test_sampled_mode_matches_exact_zero_order_hold():
+@pytest.mark.parametrize("stages", ["unrolled", "loop"])
+def test_sampled_mode_matches_exact_zero_order_hold(stages):
     """Controller at 100 Hz (Euler on its integral state), plant RK4 substeps: equals
     the exact ZOH discretisation x+ = Ad x + Bd u, z+ = z + T x1, to 1e-10."""
     A, B = np.array(A_OSC), np.array(B_OSC)
     K, ki, T = np.array([3.0, 1.0]), 2.0, 0.01
-    cfg = SimConfig(t_final=3.0, dt=T / 20, mode="sampled", control_dt=T, output_dt=T)
+    cfg = SimConfig(
+        t_final=3.0, dt=T / 20, mode="sampled", control_dt=T, output_dt=T, stages=stages
+    )
     out = simulate(_loop(K=tuple(K), ki=ki), np.array([1.0, -0.5]), cfg)
     Ad = scipy.linalg.expm(A * T)
     Bd = np.linalg.solve(A, (Ad - np.eye(2))) @ B
@@ -156,6 +172,46 @@ def test_sampled_mode_matches_exact_zero_order_hold():
         x, z = Ad @ x + (Bd * u).ravel(), z + T * x[0]
         xs.append(x)
     assert np.abs(np.asarray(out.signals["x"]) - np.array(xs)).max() < 1e-10
+
+
+def test_rk4_stage_loop_is_rk4_step():
+    """The looped stages compute RK4's step (and the first stage's aux) to round-off, on a
+    nonlinear, time-varying field with a pytree state."""
+    f = lambda t, x: {"a": jnp.sin(t) * x["b"] - x["a"] ** 3, "b": jnp.cos(x["a"]) + t * x["b"]}
+    x = {"a": jnp.array([0.3, -1.2]), "b": jnp.array([0.7, 2.0])}
+    for t, dt in [(0.0, 0.1), (1.3, 1e-3), (7.0, 0.5)]:
+        one = rk4_step(f, t, x, dt)
+        looped, aux = rk4_stage_loop(lambda s, y: (f(s, y), f(s, y)["a"]), t, x, dt)
+        for k in x:
+            np.testing.assert_allclose(looped[k], one[k], rtol=1e-15, atol=1e-15)
+        np.testing.assert_array_equal(aux, f(t, x)["a"])
+
+
+def test_stage_loop_is_chosen_by_the_size_of_the_field():
+    """auto loops the stages of a field above STAGE_LOOP_EQUATIONS only; both forms give
+    the same closed-loop trajectory to round-off."""
+    x0 = np.array([1.0, -0.3])
+    small = jax.make_jaxpr(lambda x: A_OSC[1][0] * x)(1.0)
+    assert _equations(small.jaxpr) < STAGE_LOOP_EQUATIONS
+
+    def big(t, x):
+        for _ in range(STAGE_LOOP_EQUATIONS // 2 + 1):
+            x = x + 0.0 * jnp.sin(x)
+        return x
+
+    assert _equations(jax.make_jaxpr(big)(0.0, x0).jaxpr) > STAGE_LOOP_EQUATIONS
+    cfg = SimConfig(1.0, 1e-2)
+    assert _loops_stages(cfg, big, 0.0, x0)
+    assert not _loops_stages(cfg, lambda t, x: -x, 0.0, x0)
+    assert not _loops_stages(replace(cfg, stages="unrolled"), big, 0.0, x0)
+    assert _loops_stages(replace(cfg, stages="loop"), lambda t, x: -x, 0.0, x0)
+    assert not _loops_stages(replace(cfg, method="euler", stages="loop"), big, 0.0, x0)
+    lp = _loop(K=(3.0, 1.0), ki=2.0)
+    runs = [simulate(lp, x0, replace(cfg, stages=s)).signals for s in ("unrolled", "loop")]
+    for k in ("x", "u"):
+        np.testing.assert_allclose(runs[0][k], runs[1][k], rtol=0, atol=1e-14)
+    with pytest.raises(ParameterError, match="stages must be one of"):
+        SimConfig(1.0, 1e-2, stages="fused")
 
 
 def test_batch_equals_trials_one_by_one():

@@ -47,6 +47,38 @@ def rk4_step(f: VectorField, t: Any, x: Any, dt: Any, t_end: Any = None, k1: Any
     )
 
 
+def rk4_stage_loop(
+    f: Callable[[Any, Any], tuple[Any, Any]], t: Any, x: Any, dt: Any, t_end: Any = None
+) -> tuple[Any, Any]:
+    """The step of :func:`rk4_step` with its four stages as one loop (``lax.scan`` over the
+    tableau): ``f(t, x) -> (xdot, aux)`` is traced and compiled once instead of four times.
+    Returns (x at t_end, ``aux`` of the first stage).
+
+    The same arithmetic in the same order (stage i starts at x + c_i dt k_{i-1}; the
+    weights accumulate as ((k1 + 2 k2) + 2 k3) + k4); XLA compiles it differently, so the
+    results can differ from :func:`rk4_step` in the last bits. For a large field (the
+    space manipulator's: CRBA, Newton-Euler and the controller's model) it halves the
+    compile and runs as fast; for a small one the loop's overhead costs more than fusing
+    the stages saves (docs/benchmarks.md, session 9).
+    """
+    t_end = t + dt if t_end is None else t_end
+    t4 = jnp.nextafter(jnp.asarray(t_end, dtype=jnp.float64), -jnp.inf)
+    half = jnp.asarray(t + dt / 2, dtype=jnp.float64)
+    times = jnp.stack([jnp.asarray(t, dtype=jnp.float64), half, half, t4])
+    lead = jnp.stack([jnp.zeros_like(dt / 2), dt / 2, dt / 2, dt])  # c_i dt
+    weight = jnp.array([1.0, 2.0, 2.0, 1.0])
+    zero = jax.tree_util.tree_map(jnp.zeros_like, x)
+
+    def stage(carry: tuple, i: Any) -> tuple:
+        k, acc = carry  # k_{i-1} (zero before the first stage) and the weighted sum
+        ki, aux = f(times[i], _axpy(lead[i], k, x))
+        return (ki, jax.tree_util.tree_map(lambda a, b: a + weight[i] * b, acc, ki)), aux
+
+    (_, acc), aux = jax.lax.scan(stage, (zero, zero), jnp.arange(4))
+    x1 = jax.tree_util.tree_map(lambda xi, a: xi + dt / 6 * a, x, acc)
+    return x1, jax.tree_util.tree_map(lambda a: a[0], aux)
+
+
 STEPPERS: dict[str, Callable[..., Any]] = {"rk4": rk4_step, "euler": euler_step}
 
 

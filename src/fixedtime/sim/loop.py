@@ -37,7 +37,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import ParameterError, require
-from fixedtime.sim.integrators import STEPPERS
+from fixedtime.sim.integrators import STEPPERS, rk4_stage_loop
 
 NON_FINITE = "non-finite state"
 
@@ -61,6 +61,36 @@ class ClosedLoop:
         return ("completed", NON_FINITE, *self.plant.violation_reasons)
 
 
+STAGES = ("auto", "unrolled", "loop")
+# Above this many jaxpr equations a field's RK4 stages run as one loop. Measured at 64
+# lanes (docs/benchmarks.md, session 9): the space manipulator's fields (3500-4700) compile
+# in half the time and run as fast or faster as a loop; the arm's (490, 1015) and the UVMS
+# plant (1084) ran 16-66 % slower, the formation plant (700) the same.
+STAGE_LOOP_EQUATIONS = 2000
+
+
+def _equations(jaxpr: Any) -> int:
+    """Equations of a jaxpr, those of its sub-jaxprs (scan, cond, pjit bodies) included."""
+    n = 0
+    for eqn in jaxpr.eqns:
+        n += 1
+        for value in eqn.params.values():
+            for sub in value if isinstance(value, tuple | list) else (value,):
+                inner = getattr(sub, "jaxpr", sub)
+                if hasattr(inner, "eqns"):
+                    n += _equations(inner)
+    return n
+
+
+def _loops_stages(cfg: SimConfig, field: Callable, t: Array, x: Any) -> bool:
+    """Whether RK4 steps ``field`` as a loop over its stages (``cfg.stages``)."""
+    if cfg.method != "rk4" or cfg.stages == "unrolled":
+        return False
+    return cfg.stages == "loop" or _equations(jax.make_jaxpr(field)(t, x).jaxpr) > (
+        STAGE_LOOP_EQUATIONS
+    )
+
+
 def _on_grid(value: float, step: float) -> bool:
     n = value / step
     return math.isfinite(n) and abs(n - round(n)) <= 1e-9 * max(1.0, abs(n))
@@ -78,6 +108,9 @@ class SimConfig:
     method: str = "rk4"
     events: tuple[float, ...] = ()
     t0: float = 0.0
+    # RK4's four stages unrolled (fused across stages) or as one loop (the field compiled
+    # once); "auto": a loop when the stepped field exceeds STAGE_LOOP_EQUATIONS
+    stages: str = "auto"
 
     def __post_init__(self) -> None:
         require(self.dt > 0, "dt", f"be > 0 (got {self.dt})")
@@ -89,6 +122,7 @@ class SimConfig:
         )
         require(self.mode in ("continuous", "sampled"), "mode", "be 'continuous' or 'sampled'")
         require(self.method in STEPPERS, "method", f"be one of {sorted(STEPPERS)}")
+        require(self.stages in STAGES, "stages", f"be one of {STAGES} (got {self.stages!r})")
         step = self.step
         require(
             self.mode == "continuous" or self.control_dt is not None,
@@ -222,7 +256,10 @@ def _continuous_step(loop: ClosedLoop, cfg: SimConfig, t: Array, t1: Array, stat
         dX = (loop.plant.dynamics(tt, x, ua, w), zdot(), loop.reference.derivative(tt, r, y))
         return (dX, signals) if observe else dX
 
-    k1, signals = field(t, state, observe=True)
+    observed = partial(field, observe=True)
+    if _loops_stages(cfg, observed, t, state):
+        return rk4_stage_loop(observed, t, state, t1 - t, t1)
+    k1, signals = observed(t, state)
     return STEPPERS[cfg.method](field, t, state, t1 - t, t1, k1=k1), signals
 
 
@@ -239,9 +276,13 @@ def _sampled_step(loop: ClosedLoop, cfg: SimConfig, t: Array, t1: Array, state: 
     def plant_field(tt, xx):
         return loop.plant.dynamics(tt, xx, loop.actuator(tt, u), loop.disturbance(tt))
 
+    looped = _loops_stages(cfg, plant_field, t, x)
+
     def sub(xx, j):
         ta = t + j * h
         tb = jnp.where(j == cfg.substeps - 1, t1, ta + h)
+        if looped:
+            return rk4_stage_loop(lambda s, y: (plant_field(s, y), None), ta, xx, tb - ta, tb)
         return STEPPERS[cfg.method](plant_field, ta, xx, tb - ta, tb), None
 
     x1, _ = jax.lax.scan(sub, x, jnp.arange(cfg.substeps))
