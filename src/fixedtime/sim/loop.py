@@ -241,11 +241,6 @@ def _evaluate(loop: ClosedLoop, t: Array, x: Array, z: Any, r: Any):
     return w, y, ua, _law_signals(loop, ref, y, u, ua, ref_signals, ctrl_signals), lambda: rate(ua)
 
 
-def _log(loop: ClosedLoop, t: Array, state: tuple) -> dict[str, Array]:
-    x, z, r = state
-    return {**_plant_signals(loop, t, x), **_evaluate(loop, t, x, z, r)[3]}
-
-
 # A step returns (state at t1, the law's signals at t): what its first evaluation computed,
 # so that logging a sample costs no second evaluation of the loop (that had doubled the
 # compiled program; see _simulate).
@@ -328,20 +323,24 @@ def _simulate(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
 
     # The sample at t_j is logged from the first step after it: the plant's own signals at
     # the block's start, the law's from what that step's first evaluation computed (kept
-    # in the carry); only the last sample evaluates the loop once more, after the scan.
+    # in the carry). The last sample too: its block is one step past t_final whose result
+    # is dropped, so the loop is compiled once (a separate evaluation after the scan had
+    # been a second copy of plant, controller and reference in every program).
     # The step counter k rides in the carry: scanning over an index array (xs) made XLA
     # slice it every step, which cost up to 2x the step itself (bench_peers --profile).
     # Every step checks the plant state (finite, violations) and dates a failure to the
     # step; the whole state (controller buffers too) is checked and kept once per logged
     # sample: a per-step check and freeze of a large leaf (the formation law's ring buffer,
     # 2.5 MB at 64 lanes) read and copied it every step, 17 % of that loop.
+    k_last = (cfg.n_outputs - 1) * cfg.steps_per_output  # the step at t_final
+
     def outer(carry, _):
         (state, alive, code, t_stop, k), good = carry
-        k_first, alive_first = k, alive
+        k_first, alive_first, last = k, alive, k == k_last
         t_first = _grid_time(cfg, k)
         plant_signals = _plant_signals(loop, t_first, state[0])
 
-        def inner(carry, _):
+        def inner(_, carry):
             state, alive, code, t_stop, k, seen = carry
             t, t1 = _grid_time(cfg, k), _grid_time(cfg, k + 1)
             new, signals = step_fn(loop, cfg, t, t1, state)
@@ -352,26 +351,26 @@ def _simulate(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
             reason = jnp.where(~finite, 1, 2 + jnp.argmax(flags))
             code = jnp.where(alive & ~ok, reason, code)
             t_stop = jnp.where(alive & ok, t1, t_stop)
-            return (new, alive & ok, code, t_stop, k + 1, seen), None
+            return new, alive & ok, code, t_stop, k + 1, seen
 
-        state, alive, code, t_stop, k, seen = jax.lax.scan(
-            inner, (state, alive, code, t_stop, k, nothing), None, length=cfg.steps_per_output
-        )[0]
-        failed = alive & ~_all_finite(state)  # non-finite outside the plant state
-        code = jnp.where(failed, 1, code)
-        t_stop = jnp.where(failed, t_first, t_stop)
-        alive = alive & ~failed
-        good = jax.tree_util.tree_map(lambda a, b: jnp.where(alive, a, b), state, good)
+        steps = jnp.where(last, 1, cfg.steps_per_output)
+        start = (state, alive, code, t_stop, k, nothing)
+        new, alive_new, code_new, t_stop_new, k, seen = jax.lax.fori_loop(0, steps, inner, start)
+        failed = alive_new & ~_all_finite(new)  # non-finite outside the plant state
+        code_new = jnp.where(failed, 1, code_new)
+        t_stop_new = jnp.where(failed, t_first, t_stop_new)
+        alive_new = alive_new & ~failed
+        # the step past t_final changes nothing but the log
+        code, t_stop = jnp.where(last, code, code_new), jnp.where(last, t_stop, t_stop_new)
+        keep = alive_new & ~last
+        good = jax.tree_util.tree_map(lambda a, b: jnp.where(keep, a, b), new, good)
         sig = {**plant_signals, **seen}
         sig = jax.tree_util.tree_map(lambda a: jnp.where(alive_first, a, jnp.nan), sig)
-        return ((state, alive, code, t_stop, k), good), sig
+        return ((new, jnp.where(last, alive, alive_new), code, t_stop, k), good), sig
 
     carry0 = ((state0, jnp.asarray(True), jnp.asarray(0), t0, jnp.asarray(0)), state0)
-    carry, logs = jax.lax.scan(outer, carry0, None, length=cfg.n_outputs - 1)
-    (state, alive, code, t_stop, k), good = carry
-    last = _log(loop, _grid_time(cfg, k), state)
-    last = jax.tree_util.tree_map(lambda a: jnp.where(alive, a, jnp.nan), last)
-    signals = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a, b[None]]), logs, last)
+    carry, signals = jax.lax.scan(outer, carry0, None, length=cfg.n_outputs)
+    (_, _, code, t_stop, _), good = carry
     return SimOutput(cfg.times(), signals, code, t_stop, good)
 
 
