@@ -110,15 +110,15 @@ def reproduce_paper(
     return summary
 
 
-# Cold wall time of each reproduction, one process on the 2-core reference machine
-# (docs/benchmarks.md, "Session 8"): papers in parallel start with the longest, so that
-# the processes finish close together (longest processing time first).
+# Cold wall time of each reproduction, two papers at a time on the 2-core reference
+# machine (docs/benchmarks.md, "Session 9"): papers in parallel start with the longest, so
+# that the processes finish close together (longest processing time first).
 COLD_WALL_S = {
-    "space-manipulator": 394.0,
-    "quadrotor": 237.0,
-    "uvms": 171.0,
-    "formation": 117.0,
-    "arm-admittance": 66.0,
+    "space-manipulator": 300.0,
+    "quadrotor": 240.0,
+    "uvms": 190.0,
+    "formation": 122.0,
+    "arm-admittance": 55.0,
 }
 
 

@@ -58,8 +58,8 @@ def rk4_stage_loop(
     weights accumulate as ((k1 + 2 k2) + 2 k3) + k4); XLA compiles it differently, so the
     results can differ from :func:`rk4_step` in the last bits. For a large field (the
     space manipulator's: CRBA, Newton-Euler and the controller's model) it halves the
-    compile and runs as fast; for a small one the loop's overhead costs more than fusing
-    the stages saves (docs/benchmarks.md, session 9).
+    compile and runs about as fast; a small one runs slower, without the fusion across
+    stages (docs/benchmarks.md, "Session 9").
     """
     t_end = t + dt if t_end is None else t_end
     t4 = jnp.nextafter(jnp.asarray(t_end, dtype=jnp.float64), -jnp.inf)

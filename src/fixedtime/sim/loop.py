@@ -63,9 +63,11 @@ class ClosedLoop:
 
 STAGES = ("auto", "unrolled", "loop")
 # Above this many jaxpr equations a field's RK4 stages run as one loop. Measured at 64
-# lanes (docs/benchmarks.md, session 9): the space manipulator's fields (3500-4700) compile
-# in half the time and run as fast or faster as a loop; the arm's (490, 1015) and the UVMS
-# plant (1084) ran 16-66 % slower, the formation plant (700) the same.
+# lanes (benchmarks/bench_stages.py, docs/benchmarks.md "Session 9"): the loop halves the
+# compile of a large field, and the space manipulator's (3700-4700) run within 2-9 % as a
+# batch and twice as fast alone; smaller ones (the arm's 500 and 1000, the UVMS plant's
+# 1100, the formation plant's 700) ran 16-100 % slower as a batch without the fusion
+# across stages.
 STAGE_LOOP_EQUATIONS = 2000
 
 
