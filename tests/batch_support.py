@@ -8,6 +8,7 @@ import numpy as np
 
 from fixedtime import batch as mc
 from fixedtime.batch.plans import _load_plugins
+from results_support import same_values
 
 FIG2 = "arm-admittance/fig2"
 SHORT = {"t_final": 0.3, "output_dt": 0.01}
@@ -62,10 +63,7 @@ def arrays(out_dir) -> dict[str, np.ndarray]:
 def assert_same_arrays(a, b) -> None:
     assert a.keys() == b.keys()
     for k in a:
-        if a[k].dtype.kind == "f":
-            assert np.array_equal(a[k], b[k], equal_nan=True), k
-        else:
-            assert a[k].tolist() == b[k].tolist(), k
+        assert same_values(a[k], b[k]), k
 
 
 def cli_script(path, argv: list[str]):

@@ -12,7 +12,8 @@ import xarray as xr
 from fixedtime.batch import open_trials
 
 
-def _same(a: np.ndarray, b: np.ndarray) -> bool:
+def same_values(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal shapes and values, NaN equal to NaN (floats)."""
     if a.shape != b.shape:
         return False
     if a.dtype.kind in "fc":
@@ -25,7 +26,7 @@ def _datasets(a: xr.Dataset, b: xr.Dataset, name: str) -> list[str]:
     for var in sorted(set(a.variables) | set(b.variables)):
         if var not in a.variables or var not in b.variables:
             diffs.append(f"{name}: {var} only in one")
-        elif "wall" not in var and not _same(a[var].values, b[var].values):
+        elif "wall" not in var and not same_values(a[var].values, b[var].values):
             diffs.append(f"{name}: {var} differs")
     return diffs
 

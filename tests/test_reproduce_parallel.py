@@ -70,8 +70,11 @@ def test_jobs_must_be_positive(tmp_path, papers):
         list(rp.reproduce_papers(keys, tmp_path, jobs=0))
 
 
+# The command as a terminal runs it: SIGINT raises KeyboardInterrupt even when the tests run
+# in a background job, which starts with SIGINT ignored (and Python then keeps it ignored).
 SCRIPT = """
-import sys
+import signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)
 from fixedtime.cli import app
 from fixedtime.report import reproduce as rp
 rp.REPRODUCTIONS.clear()
