@@ -29,6 +29,13 @@ def euler_step(f: VectorField, t: Any, x: Any, dt: Any, t_end: Any = None, k1: A
     return _axpy(dt, f(t, x) if k1 is None else k1, x)
 
 
+def _last_stage_time(t: Any, dt: Any, t_end: Any) -> Any:
+    """The time of RK4's last stage: the float just below the step's end (default t + dt),
+    so that a switch at a step boundary belongs to the next step (module docstring)."""
+    t_end = t + dt if t_end is None else t_end
+    return jnp.nextafter(jnp.asarray(t_end, dtype=jnp.float64), -jnp.inf)
+
+
 def rk4_step(f: VectorField, t: Any, x: Any, dt: Any, t_end: Any = None, k1: Any = None) -> Any:
     """One classical Runge-Kutta step of order 4.
 
@@ -36,8 +43,7 @@ def rk4_step(f: VectorField, t: Any, x: Any, dt: Any, t_end: Any = None, k1: Any
     ``nextafter(t_end, -inf)`` (see the module docstring). ``k1``: ``f(t, x)`` if the
     caller has it already (the closed loop logs what its first stage computes).
     """
-    t_end = t + dt if t_end is None else t_end
-    t4 = jnp.nextafter(jnp.asarray(t_end, dtype=jnp.float64), -jnp.inf)
+    t4 = _last_stage_time(t, dt, t_end)
     k1 = f(t, x) if k1 is None else k1
     k2 = f(t + dt / 2, _axpy(dt / 2, k1, x))
     k3 = f(t + dt / 2, _axpy(dt / 2, k2, x))
@@ -61,8 +67,7 @@ def rk4_stage_loop(
     compile and runs about as fast; a small one runs slower, without the fusion across
     stages (docs/benchmarks.md, "Session 9").
     """
-    t_end = t + dt if t_end is None else t_end
-    t4 = jnp.nextafter(jnp.asarray(t_end, dtype=jnp.float64), -jnp.inf)
+    t4 = _last_stage_time(t, dt, t_end)
     half = jnp.asarray(t + dt / 2, dtype=jnp.float64)
     times = jnp.stack([jnp.asarray(t, dtype=jnp.float64), half, half, t4])
     lead = jnp.stack([jnp.zeros_like(dt / 2), dt / 2, dt / 2, dt])  # c_i dt

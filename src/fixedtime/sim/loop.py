@@ -368,7 +368,7 @@ def _simulate(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
         good = jax.tree_util.tree_map(lambda a, b: jnp.where(keep, a, b), new, good)
         sig = {**plant_signals, **seen}
         sig = jax.tree_util.tree_map(lambda a: jnp.where(alive_first, a, jnp.nan), sig)
-        return ((new, jnp.where(last, alive, alive_new), code, t_stop, k), good), sig
+        return ((new, alive_new, code, t_stop, k), good), sig  # the last carry: unused
 
     carry0 = ((state0, jnp.asarray(True), jnp.asarray(0), t0, jnp.asarray(0)), state0)
     carry, signals = jax.lax.scan(outer, carry0, None, length=cfg.n_outputs)
