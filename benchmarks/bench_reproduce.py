@@ -12,7 +12,11 @@ the command and its children from ``resource.getrusage``):
    fresh, empty ``FIXEDTIME_JAX_CACHE``;
 2. ``parallel_cold``: ``--jobs JOBS`` with another fresh cache;
 3. ``parallel_warm``: the same command again on the cache the second run filled (the
-   second run a user makes).
+   second run a user makes);
+4. ``parallel_warm_no_store``: the same again with the stored programs
+   (``fixedtime.sim.programs``, ``programs/`` of the cache) moved aside, so every program
+   is traced and lowered and only XLA's compile comes from JAX's cache: what a second
+   run cost before the store (``--skip-no-store`` leaves it out).
 
 ``--serial-wall-s S`` skips the first run and compares with S seconds instead (a serial
 cold run measured before, at the commit a speed-up starts from; recorded as given).
@@ -20,14 +24,16 @@ cold run measured before, at the commit a speed-up starts from; recorded as give
 Each run writes into its own directory under a temporary root (``--keep DIR`` keeps them,
 so their results can be compared; the default deletes them at the end). Prints a table,
 then one JSON line with the walls, the CPU seconds, the ratios ``serial_cold /
-parallel_cold`` (issue 12's target: >= 2) and ``parallel_cold / parallel_warm`` (>= 3),
-the per-paper ``reproduce_wall_s`` of each run's summary.json, the load before each run,
-the cores and the date. A full `all` takes about 35 minutes on 2 cores.
+parallel_cold`` (issue 12's target: >= 2), ``parallel_cold / parallel_warm`` (>= 3) and
+``parallel_warm_no_store / parallel_warm``, the per-paper ``reproduce_wall_s`` of each
+run's summary.json, the load before each run, the cores and the date. A full `all` takes
+about 40 minutes on 2 cores.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -37,6 +43,8 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import nullcontext
 from pathlib import Path
 
 FIXEDTIME = Path(sys.executable).with_name("fixedtime")
@@ -45,6 +53,18 @@ FIXEDTIME = Path(sys.executable).with_name("fixedtime")
 def children_cpu_s() -> float:
     r = resource.getrusage(resource.RUSAGE_CHILDREN)
     return r.ru_utime + r.ru_stime
+
+
+@contextlib.contextmanager
+def without_store(cache: Path) -> Iterator[None]:
+    """The cache's stored programs moved aside for the block (JAX's cache stays)."""
+    store, aside = cache / "programs", cache / "programs.aside"
+    store.rename(aside)
+    try:
+        yield
+    finally:
+        shutil.rmtree(store, ignore_errors=True)  # a run on JAX's cache stores nothing
+        aside.rename(store)
 
 
 def run(papers: str, out: Path, cache: Path, jobs: int, claims_trials: int) -> dict:
@@ -77,6 +97,7 @@ def main() -> None:
         help="skip the serial run and compare with this wall (a serial cold run measured "
         "before, e.g. at the commit a speed-up starts from); recorded as given",
     )
+    ap.add_argument("--skip-no-store", action="store_true", help="no run without the store")
     args = ap.parse_args()
     if args.jobs < 2:
         sys.exit("--jobs must be >= 2: the parallel runs are compared with --jobs 1")
@@ -86,7 +107,10 @@ def main() -> None:
         ("serial_cold", "cache_serial", 1),
         ("parallel_cold", "cache_parallel", args.jobs),
         ("parallel_warm", "cache_parallel", args.jobs),
+        ("parallel_warm_no_store", "cache_parallel", args.jobs),
     ]
+    if args.skip_no_store:
+        plan = plan[:-1]
     runs = {}
     if args.serial_wall_s is not None:
         plan = plan[1:]
@@ -94,7 +118,9 @@ def main() -> None:
     for name, cache, jobs in plan:
         out = root / name
         shutil.rmtree(out, ignore_errors=True)
-        runs[name] = run(args.papers, out, root / cache, jobs, args.claims_trials)
+        aside = without_store(root / cache) if name.endswith("no_store") else nullcontext()
+        with aside:
+            runs[name] = run(args.papers, out, root / cache, jobs, args.claims_trials)
         r = runs[name]
         print(f"{name:<14} {r['wall_s']:8.1f} s wall {r['cpu_s']:8.1f} CPU-s  "
               f"load {r['load_before']:.1f}", flush=True)  # fmt: skip
@@ -109,6 +135,11 @@ def main() -> None:
         "runs": runs,
         "ratio_serial_cold_vs_parallel_cold": round(w["serial_cold"] / w["parallel_cold"], 3),
         "ratio_parallel_cold_vs_parallel_warm": round(w["parallel_cold"] / w["parallel_warm"], 3),
+        "ratio_no_store_vs_parallel_warm": (
+            round(w["parallel_warm_no_store"] / w["parallel_warm"], 3)
+            if "parallel_warm_no_store" in w
+            else None
+        ),
         "cpus": os.cpu_count(),
         "machine": platform.processor() or platform.machine(),
         "date": time.strftime("%Y-%m-%d"),

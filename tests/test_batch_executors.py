@@ -105,14 +105,14 @@ def test_cli_compiles_once_ahead_of_the_workers(tmp_path):
     assert all("wait and load" in c["stages_s"] for c in manifest["chunks"].values())
     ref = mc.run_montecarlo(FIG2, 16, chunk=8, batch=8, out_dir=tmp_path / "sync", **SYNC)
     assert_same_arrays(arrays(out), arrays(ref.out_dir))
-    # again on the now warm cache: the driver's program comes from it and would serialize
-    # without its kernels, so the workers trace it and load it from the cache themselves
+    # again: the driver finds the program the first run stored (fixedtime.sim.programs),
+    # and so does each worker, under the same key (loaded, not traced)
     warm = tmp_path / "warm"
     script = cli_script(tmp_path / "run_mc2.py", [*argv, "--out", str(warm), "--no-progress"])
     subprocess.run([sys.executable, str(script)], env=env, check=True, timeout=600)
     manifest = mc.load_manifest(warm)
-    assert manifest["sessions"][-1]["compiled_ahead"]["program"] == "cache"
-    assert all("wait" in c["stages_s"] for c in manifest["chunks"].values())
+    assert manifest["sessions"][-1]["compiled_ahead"]["program"] == "stored"
+    assert all("wait and load" in c["stages_s"] for c in manifest["chunks"].values())
     assert_same_arrays(arrays(warm), arrays(ref.out_dir))
 
 
@@ -140,11 +140,12 @@ if __name__ == "__main__":
 
 @pytest.mark.slow  # a LocalCluster start-up
 def test_a_library_run_after_the_same_program_ran_in_memory(tmp_path):
-    """A script that ran the batch's program itself (loaded from the persistent cache on
-    its second run), then a Monte Carlo run: the compile ahead finds the program in JAX's
-    memory, where it serializes without its kernels (handed over, the workers failed with
-    "Function ... not found"), so it is not handed over; every trial completes, equal to
-    a synchronous run."""
+    """A script that ran the batch's program itself (stored on its first run, loaded from
+    the store on its second), then a Monte Carlo run: the compile ahead finds the program
+    in this process's memory, where a program read from a cache serializes without its
+    kernels (handed over, the workers failed with "Function ... not found"), so it hands
+    nothing over and the workers load the stored one; every trial completes, equal to a
+    synchronous run."""
     script = tmp_path / "library_run.py"
     script.write_text(LIBRARY_RUN)
     env = {**os.environ, "FIXEDTIME_JAX_CACHE": str(tmp_path / "cache")}
@@ -157,5 +158,5 @@ def test_a_library_run_after_the_same_program_ran_in_memory(tmp_path):
         )  # fmt: skip
         record = json.loads(proc.stdout.strip().splitlines()[-1])
         assert record["counts"]["completed"] == 16, record
-        assert record["ahead"]["program"] == "cache", record
+        assert record["ahead"]["program"] == "stored", record
         assert_same_arrays(arrays(out), arrays(ref.out_dir))

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import pickle
 import shutil
 import tempfile
 import threading
@@ -34,7 +33,8 @@ import numpy as np
 from fixedtime.batch.plans import prepare_trial
 from fixedtime.batch.simulate import stacked_lanes
 from fixedtime.batch.store import WAIT_S, wait_for_file
-from fixedtime.sim.loop import adopt_program, has_program, lower_batch
+from fixedtime.sim.loop import adopt_program, compile_batch, has_program, has_stored_batch
+from fixedtime.sim.programs import read_program, write_program
 
 
 def worker_env() -> dict[str, str]:
@@ -94,9 +94,7 @@ def first_batch(task: Any) -> tuple[Any, np.ndarray]:
     return _first_lanes(exps, a.batch)
 
 
-PROGRAM = "program.pkl"  # beside the flag file: jax's serialized executable and pytrees
-_CACHE_HIT = "/jax/compilation_cache/cache_hits"  # jax.monitoring's events
-_COMPILED = "/jax/core/compile/backend_compile_duration"  # a compile or a cache read
+PROGRAM = "program"  # beside the flag file: the program, as sim.programs writes it
 # a worker process's loaded programs by flag (None: the driver wrote none), read once: a
 # chunk whose first batch the program does not take (a sweep's static key) reads no file
 _PROGRAMS: dict[Path, Any] = {}
@@ -104,28 +102,20 @@ _PROGRAMS: dict[Path, Any] = {}
 
 def load_ahead(exps: list, batch: int, config: Any, flag: Path) -> bool:
     """In a worker: wait for the driver's compile (its flag file), then load its program
-    for :func:`fixedtime.sim.loop.simulate_batch`; whether it is loaded (False: the driver
-    found it in a cache, or failed, and this worker's call traces it and loads or compiles
-    it). Once per process: a later chunk finds the program loaded."""
+    for :func:`fixedtime.sim.loop.simulate_batch`, or the stored one the driver found
+    (:mod:`fixedtime.sim.programs`); whether it is loaded (False: the driver found it in
+    JAX's cache, or failed, and this worker's call traces it and loads or compiles it).
+    Once per process: a later chunk finds the program loaded."""
     lp, xs = _first_lanes(exps, batch)
     if has_program(lp, xs, config):
         return True
     if flag not in _PROGRAMS:
         wait_for_file(flag, WAIT_S)
-        _PROGRAMS[flag] = _read_program(flag.with_name(PROGRAM))
+        _PROGRAMS[flag] = read_program(flag.with_name(PROGRAM))
     compiled = _PROGRAMS[flag]
-    return compiled is not None and adopt_program(compiled, lp, xs, config)
-
-
-def _read_program(path: Path) -> Any:
-    """The driver's program (a ``jax.stages.Compiled``), or None if it wrote none."""
-    if not path.exists():
-        return None
-    from jax.experimental.serialize_executable import deserialize_and_load
-
-    # our own driver's file, in its private (0700) directory
-    executable, in_tree, out_tree = pickle.loads(path.read_bytes())
-    return deserialize_and_load(executable, in_tree, out_tree)
+    if compiled is None:  # the driver found it stored (or in JAX's cache, or failed)
+        return has_stored_batch(lp, xs, config)
+    return adopt_program(compiled, lp, xs, config)
 
 
 class CompileAhead:
@@ -143,39 +133,21 @@ class CompileAhead:
         self._thread.start()
 
     def _run(self, task: Any) -> None:
-        import jax
-        from jax.experimental.serialize_executable import serialize
-
-        seen: set[str] = set()
-
-        def listen(event: str, *_: Any, **__: Any) -> None:
-            if threading.current_thread() is self._thread:
-                seen.add(event)
-
         t0 = time.perf_counter()
-        jax.monitoring.register_event_listener(listen)
-        jax.monitoring.register_event_duration_secs_listener(listen)
         try:
-            lowered = lower_batch(*first_batch(task), task.config)
-            self.traced.set()
-            compiled = lowered.compile()
+            compiled, source = compile_batch(*first_batch(task), task.config, self.traced.set)
             # only a program XLA compiled here serializes whole: one loaded from the
             # persistent cache (or, in a process that ran it before, from JAX's memory)
             # serializes without its kernels (measured, jax 0.10.2: "Function ... not
-            # found" where it is run); then the workers trace it and load it themselves
-            fresh = _COMPILED in seen and _CACHE_HIT not in seen
-            if fresh:
-                program = self.dir / PROGRAM
-                program.with_suffix(".tmp").write_bytes(pickle.dumps(serialize(compiled)))
-                program.with_suffix(".tmp").replace(program)
-            source = "compiled" if fresh else "cache"
+            # found" where it is run); then the workers trace it and load it themselves.
+            # A stored one (fixedtime.sim.programs) they load from the store, untraced.
+            if source == "compiled":
+                write_program(self.dir / PROGRAM, compiled)
             self.record = {"wall_s": round(time.perf_counter() - t0, 3), "program": source}
         except Exception as exc:  # noqa: BLE001 - the workers compile instead
             self.record = {"failed": f"{type(exc).__name__}: {exc}"}
         finally:
             self.traced.set()
-            jax.monitoring.unregister_event_listener(listen)
-            jax.monitoring.unregister_event_duration_listener(listen)
             with contextlib.suppress(OSError):  # removed already: the run has ended
                 self.flag.touch()
 

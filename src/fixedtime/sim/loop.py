@@ -37,6 +37,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import ParameterError, require
+from fixedtime.sim import programs
 from fixedtime.sim.integrators import STEPPERS, rk4_stage_loop
 
 NON_FINITE = "non-finite state"
@@ -443,7 +444,7 @@ def simulate(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
     """Simulate one trial (compiled once per loop structure and config)."""
     x0 = jnp.asarray(x0, dtype=float)
     _check_state(loop, x0, cfg)
-    return _simulate_jit(loop, x0, cfg)
+    return programs.call(_simulate_jit, (loop, x0), cfg)
 
 
 def _batch_arguments(
@@ -476,7 +477,7 @@ def simulate_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig, split: bool = 
     if loaded is not None and _takes(loaded, args):
         out = loaded(*args)
     else:
-        out = _simulate_batch_jit(*args, cfg)
+        out = programs.call(_simulate_batch_jit, args, cfg)
     if not pad:
         return out
     per_trial = jax.tree_util.tree_map(lambda a: a[:n], out[1:])  # all but the time grid
@@ -489,6 +490,16 @@ def lower_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> Any:
     ahead of a run."""
     args, _, _ = _batch_arguments(loops, x0s, cfg, split=False)
     return _simulate_batch_jit.lower(*args, cfg)
+
+
+def compile_batch(
+    loops: ClosedLoop, x0s: Array, cfg: SimConfig, traced: Callable[[], None] | None = None
+) -> tuple[Any, str]:
+    """``simulate_batch(..., split=False)``'s program for these shapes, not run, and where
+    it came from (:func:`fixedtime.sim.programs.compile`): a stored one is neither traced
+    nor compiled, and one XLA compiles here is stored for the next process."""
+    args, _, _ = _batch_arguments(loops, x0s, cfg, split=False)
+    return programs.compile(_simulate_batch_jit, args, cfg, traced)
 
 
 # programs of lower_batch compiled by another process and loaded here (fixedtime.batch.ahead),
@@ -526,11 +537,18 @@ def has_program(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> bool:
     return loaded is not None and _takes(loaded, _batch_arguments(loops, x0s, cfg, False)[0])
 
 
+def has_stored_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> bool:
+    """``simulate_batch(..., split=False)`` of these shapes runs a stored program (no trace;
+    :mod:`fixedtime.sim.programs`)."""
+    args, _, _ = _batch_arguments(loops, x0s, cfg, split=False)
+    return programs.has(_simulate_batch_jit, args, cfg)
+
+
 def output_shapes(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
     """Shapes and dtypes of what :func:`simulate` returns, without compiling or running."""
-    # through the jitted function: its trace is cached, so a second call (the plan, then
-    # the store's layout) costs nothing
-    return _simulate_jit.eval_shape(loop, jnp.asarray(x0, dtype=float), cfg)
+    # a stored program has them (no trace); else the jitted function's trace, which it
+    # keeps, so a second call (the plan, then the store's layout) costs nothing
+    return programs.output_shapes(_simulate_jit, (loop, jnp.asarray(x0, dtype=float)), cfg)
 
 
 def _check_state(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> None:
