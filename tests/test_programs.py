@@ -111,12 +111,17 @@ def test_the_key_follows_a_plugins_source_and_its_helpers(tmp_path, monkeypatch)
     loop = replace(e.loop, error=keys_plugin.error)
     before = _key(loop, e.x0, e.config)
     (tmp_path / "keys_unused.py").write_text("X = 2\n")
-    assert _key(loop, e.x0, e.config) == before
     (tmp_path / "keys_helper.py").write_text("GAIN = 2.0\n")
-    os.utime(tmp_path / "keys_helper.py", ns=(1, 10**18))
+    assert _key(loop, e.x0, e.config) == before  # once a process: the code it imported
+    programs._code_digest.cache_clear()  # as a new process that imports the edited files
+    monkeypatch.delitem(sys.modules, "keys_unused")
     assert _key(loop, e.x0, e.config) != before
-    for name in ("keys_helper", "keys_plugin", "keys_unused"):
+    (tmp_path / "keys_helper.py").write_text("GAIN = 1.0\n")
+    programs._code_digest.cache_clear()
+    assert _key(loop, e.x0, e.config) == before  # the unused module is not in it
+    for name in ("keys_helper", "keys_plugin"):
         monkeypatch.delitem(sys.modules, name)
+    programs._code_digest.cache_clear()
 
 
 def test_switched_off_and_damaged_files_trace_as_before(tmp_path, monkeypatch):

@@ -55,7 +55,6 @@ _CACHE_HIT = "/jax/compilation_cache/cache_hits"  # jax.monitoring's events
 _COMPILED = "/jax/core/compile/backend_compile_duration"  # a compile or a cache read
 _LOCK = threading.Lock()
 _MEMORY: dict[str, tuple[Any, str]] = {}  # key -> (jax.stages.Compiled, "stored" or "cache")
-_FILE_DIGESTS: dict[tuple[str, int, int], str] = {}  # (path, mtime_ns, size) -> sha256
 
 
 class _Unkeyed(Exception):
@@ -225,7 +224,7 @@ def program_key(fn: Any, args: tuple, static: Any) -> str:
         "config": {k: repr(v) for k, v in sorted(jax.config.values.items())},
         "devices": [str(d) for d in jax.devices()],
     }
-    parts["code"] = _code_digest(modules)
+    parts["code"] = _code_digest(frozenset(modules))
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
 
 
@@ -287,11 +286,14 @@ def _text(obj: Any, modules: set[str]) -> str:
 _SCRIPTS = ("__main__", "__mp_main__")  # a script's or notebook's own module
 
 
-def _code_digest(modules: set[str]) -> str:
+@cache
+def _code_digest(modules: frozenset[str]) -> str:
     """sha256 of every source file of fixedtime, and of ``modules`` and what they import
     (their import statements, recursively) where these lie outside the Python installation
     and its site-packages (a plugin and its helpers), by path. The same in every process
-    that keys the same program, whatever else it imported."""
+    that keys the same program, whatever else it imported. Once per process (and set of
+    modules), as near the import as the first program: the code a process runs is the
+    code it imported, so a file edited later must not key the old code's programs."""
     files = set(_package_files())
     todo, seen = list(modules), set()
     while todo:
@@ -301,7 +303,7 @@ def _code_digest(modules: set[str]) -> str:
         if name in seen or name.split(".")[0] == "fixedtime" or not path:
             continue
         seen.add(name)
-        real = _real(path)
+        real = os.path.realpath(path)
         if real.startswith(_installed()):
             continue
         files.add(real)
@@ -318,16 +320,6 @@ def _package_files() -> tuple[str, ...]:
     return tuple(str(p) for p in Path(__file__).resolve().parents[1].rglob("*.py"))
 
 
-_REAL: dict[str, str] = {}
-
-
-def _real(path: str) -> str:
-    real = _REAL.get(path)
-    if real is None:
-        real = _REAL[path] = os.path.realpath(path)
-    return real
-
-
 @cache
 def _installed() -> tuple[str, ...]:
     """The Python installation's library folders (each ending in a separator)."""
@@ -335,36 +327,23 @@ def _installed() -> tuple[str, ...]:
     return tuple({os.path.realpath(sysconfig.get_paths()[k]) + os.sep for k in names})
 
 
-_IMPORTS: dict[tuple[str, int, int], tuple[str, ...]] = {}
-
-
-def _imports(path: str, package: str) -> tuple[str, ...]:
+def _imports(path: str, package: str) -> list[str]:
     """The modules a source file's import statements name (relative ones resolved)."""
-    st = os.stat(path)
-    key = (path, st.st_mtime_ns, st.st_size)
-    if key not in _IMPORTS:
-        names: list[str] = []
-        for node in ast.walk(ast.parse(Path(path).read_bytes())):
-            if isinstance(node, ast.Import):
-                names += [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                base = node.module or ""
-                if node.level:
-                    parent = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
-                    base = f"{parent}.{base}" if base else parent
-                names += [base] + [f"{base}.{a.name}" for a in node.names]
-        _IMPORTS[key] = tuple(names)
-    return _IMPORTS[key]
+    names: list[str] = []
+    for node in ast.walk(ast.parse(Path(path).read_bytes())):
+        if isinstance(node, ast.Import):
+            names += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parent = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+                base = f"{parent}.{base}" if base else parent
+            names += [base] + [f"{base}.{a.name}" for a in node.names]
+    return names
 
 
 def _file_digest(path: str) -> str:
     try:
-        st = os.stat(path)
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
     except OSError:
         return "missing"
-    key = (path, st.st_mtime_ns, st.st_size)
-    digest = _FILE_DIGESTS.get(key)
-    if digest is None:
-        digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
-        _FILE_DIGESTS[key] = digest
-    return digest
