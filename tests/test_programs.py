@@ -23,29 +23,35 @@ FIG2 = "arm-admittance/fig2"
 
 RUN = """
 import hashlib, json
+import jax
 import numpy as np
 from fixedtime.scenarios.registry import prepare
 from fixedtime.sim import loop, programs
-from fixedtime.sim.loop import output_shapes, simulate
+from fixedtime.sim.loop import carry_shapes, output_shapes, simulate
 
-traces = []  # the closed loop's traces (the jitted program calls it only while tracing)
-untraced = loop._simulate
-loop._simulate = lambda *a, **k: (traces.append(1), untraced(*a, **k))[1]
+traces = []  # the closed loop's traces (the jitted programs call these only while tracing)
+for name in ("_simulate", "initial_state"):
+    untraced = getattr(loop, name)
+    setattr(loop, name, lambda *a, f=untraced, **k: (traces.append(1), f(*a, **k))[1])
 _, _, _, e = prepare("arm-admittance/fig2", "tsm", {"t_final": 0.073, "output_dt": 0.001})
 shapes = output_shapes(e.loop, e.x0, e.config)
-out = simulate(e.loop, e.x0, e.config)
+carry = carry_shapes(e.loop, e.x0)
 digest = hashlib.sha256()
-for name in sorted(out.signals):
-    digest.update(np.ascontiguousarray(np.asarray(out.signals[name])).tobytes())
+if RUN:
+    out = simulate(e.loop, e.x0, e.config)
+    for name in sorted(out.signals):
+        digest.update(np.ascontiguousarray(np.asarray(out.signals[name])).tobytes())
 print(json.dumps({"digest": digest.hexdigest(), "traced": len(traces),
                   "q_shape": list(shapes.signals["q"].shape),
-                  "stored": len(list(programs.directory().glob("*.program")))}))
+                  "carry": [list(a.shape) for a in jax.tree_util.tree_leaves(carry)],
+                  "stored": len(list(programs.directory().glob("*.program"))),
+                  "shapes": len(list(programs.directory().glob("*.shapes")))}))
 """
 
 
-def _run(tmp_path, cache) -> dict:
+def _run(tmp_path, cache, run: bool = True) -> dict:
     script = tmp_path / "run.py"
-    script.write_text(RUN)
+    script.write_text(f"RUN = {run}\n{RUN}")
     env = {**os.environ, "FIXEDTIME_JAX_CACHE": str(cache)}
     proc = subprocess.run(
         [sys.executable, str(script)], env=env, check=True, timeout=600, capture_output=True
@@ -64,6 +70,18 @@ def test_a_second_process_loads_the_program_and_gets_the_same_bits(tmp_path):
     assert second["traced"] == 0, second
     assert second["digest"] == first["digest"]
     assert second["q_shape"] == first["q_shape"] == [74, 2]
+
+
+def test_shapes_asked_for_alone_are_stored_and_not_traced_again(tmp_path):
+    """A program that is only planned (a batch's one-trial layout) is never compiled: its
+    output shapes are stored instead, and a second process reads them without a trace."""
+    cache = tmp_path / "cache"
+    first = _run(tmp_path, cache, run=False)
+    assert first["traced"] > 0 and first["stored"] == 0, first
+    assert first["shapes"] == 2, first  # the log's and the scan carry's (the plan's)
+    second = _run(tmp_path, cache, run=False)
+    assert second["traced"] == 0 and second["q_shape"] == first["q_shape"] == [74, 2], second
+    assert second["carry"] == first["carry"] and [4] in first["carry"], second
 
 
 def _key(loop, x0, cfg) -> str:

@@ -139,6 +139,29 @@ def test_derive_splits_inputs_and_logs_the_true_total_disturbance():
     np.testing.assert_allclose(ds2.d_true_eta.values[late, 2].mean(), -0.981, rtol=0.02)
 
 
+def test_derive_of_a_chunk_equals_each_trial_alone_bit_for_bit():
+    """The Monte Carlo chunk's ``derive_trials`` (inputs split once, truth trial by trial
+    with each trial's own plant) gives exactly what ``derive`` gives on each trial alone."""
+    import dataclasses
+
+    import xarray as xr
+
+    from fixedtime.batch.simulate import derived_trials
+
+    sc, _, v, exp = prepare("quadrotor/table3", "ftdob-nftbs", {"t_final": 0.5})
+    ds = simulate_experiment(exp)
+    rng = np.random.default_rng(0)
+    values = [{**v, **sc.sample(v, rng)} for _ in range(3)]
+    chunk = xr.concat([ds] * 3, dim="trial").transpose("trial", ...)
+    alone = dataclasses.replace(sc, derive_trials=None)  # the trial-by-trial path
+    got, want = derived_trials(sc, chunk, values, 2), derived_trials(alone, chunk, values, 2)
+    for name in ("d_true_eta", "d_true_rho", "thrust", "torque_cmd"):
+        assert got[name].dims == want[name].dims
+        np.testing.assert_array_equal(got[name].values, want[name].values)
+    d = got.d_true_eta.values
+    assert not np.array_equal(d[0], d[1])  # each trial's own sampled vehicle
+
+
 def test_table4_set_point_keys_are_validated_before_the_run():
     from fixedtime.core.validate import ParameterError
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from fixedtime.scenarios.registry import Experiment, Scenario
 from fixedtime.settings import SettingError
-from fixedtime.sim.loop import SimConfig, initial_state, output_shapes, simulate, simulate_batch
+from fixedtime.sim.loop import SimConfig, carry_shapes, output_shapes, simulate, simulate_batch
 from fixedtime.sim.results import to_dataset
 
 PROBE_STEPS = 256  # outer steps (dt, or control_dt in sampled mode) of the timed probe
@@ -247,7 +247,7 @@ def layout(scenario: Scenario, values: Mapping[str, Any], exp: Experiment) -> La
             fixed += var.nbytes
         else:
             shared += var.nbytes
-    carry_tree = jax.eval_shape(lambda lp, x: initial_state(lp, x, cfg.t0), loop, x0)
+    carry_tree = carry_shapes(loop, x0, float(cfg.t0))
     carry = sum(
         math.prod(s.shape) * s.dtype.itemsize for s in jax.tree_util.tree_leaves(carry_tree)
     )

@@ -6,6 +6,7 @@ We state each one, decide it with our measurements, and give the numbers behind 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -200,13 +201,18 @@ def _plant(values: Mapping[str, Any]) -> ArmParams:
     return ArmParams(L=L, g=float(values["g"]), l2=float(values["l2"]))
 
 
+@jax.jit
+@functools.partial(jax.vmap, in_axes=(None, 0))
+def _terms_along(p: ArmParams, q: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """M(q) and G(q) at each row of ``q`` (one compiled call, not an op-by-op vmap)."""
+    return mass_matrix(p, q), gravity_vector(p, q)
+
+
 def _true_terms(run: Run) -> tuple[np.ndarray, np.ndarray]:
     """The true plant's M(q) (row-major, 4) and G(q) along the run."""
-    p = _plant(run.values)
     q = jnp.asarray(run.dataset.q.transpose("time", ...).values, float)
-    M = np.asarray(jax.vmap(lambda qi: mass_matrix(p, qi))(q)).reshape(len(q), 4)
-    G = np.asarray(jax.vmap(lambda qi: gravity_vector(p, qi))(q))
-    return M, G
+    M, G = _terms_along(_plant(run.values), q)
+    return np.asarray(M).reshape(len(q), 4), np.asarray(G)
 
 
 def _model_errors(run: Run, window: float = 1.0) -> tuple[float, float]:
@@ -225,9 +231,8 @@ def _model_errors(run: Run, window: float = 1.0) -> tuple[float, float]:
 def inertia_bounds(values: Mapping[str, Any], n: int = 721) -> tuple[float, float]:
     """inf and sup over q2 of the eigenvalues of the true plant's M (it depends on q2 only):
     the lambda_min(M), lambda_max(M) of eq. 34-35 for the model in use."""
-    p = _plant(values)
     q = jnp.stack([jnp.zeros(n), jnp.linspace(0.0, 2 * jnp.pi, n)], axis=1)
-    ev = np.linalg.eigvalsh(np.asarray(jax.vmap(lambda qi: mass_matrix(p, qi))(q)))
+    ev = np.linalg.eigvalsh(np.asarray(_terms_along(_plant(values), q)[0]))
     return float(ev.min()), float(ev.max())
 
 

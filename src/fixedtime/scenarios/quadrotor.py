@@ -24,7 +24,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -529,6 +529,36 @@ def with_inputs_and_truth(ds: Any, v: Mapping[str, Any]) -> Any:
     * ``d_true_eta`` (m/s^2) and ``d_true_rho`` (rad/s^2): Delta_eta and Delta_rho of the
       true plant against the controller's model, next to ``d_hat_eta`` / ``d_hat_rho``.
     """
+    out = _named_inputs(ds)
+    if "u_bar_eta" not in ds:
+        return out
+    d_eta, d_rho = total_disturbances_from_log(
+        {k: ds[k].values for k in _TRUTH_INPUTS}, _plant_params(v), _model_params(v)
+    )
+    lead = ds["position"].dims[:-1]
+    return _with_truth(out, lead, np.asarray(d_eta), np.asarray(d_rho))
+
+
+def with_inputs_and_truth_trials(ds: Any, values: Sequence[Mapping[str, Any]]) -> Any:
+    """:func:`with_inputs_and_truth` of a chunk (leading ``trial`` dim), each trial's truth
+    with its own plant and model: the inputs split once for the chunk, the truth trial by
+    trial on NumPy arrays (the program of one trial alone, so the same bits)."""
+    out = _named_inputs(ds)
+    if "u_bar_eta" not in ds:
+        return out
+    logs = {k: ds[k].transpose("trial", ...).values for k in _TRUTH_INPUTS}
+    parts = [
+        total_disturbances_from_log(
+            {k: a[j] for k, a in logs.items()}, _plant_params(v), _model_params(v)
+        )
+        for j, v in enumerate(values)
+    ]
+    d_eta, d_rho = (np.stack([np.asarray(p[i]) for p in parts]) for i in (0, 1))
+    lead = ("trial", *(d for d in ds["position"].dims[:-1] if d != "trial"))
+    return _with_truth(out, lead, d_eta, d_rho)
+
+
+def _named_inputs(ds: Any) -> Any:
     u, ua = ds["u"], ds["u_applied"]
     out = ds.assign(
         thrust_cmd=u.isel(u_component=0, drop=True),
@@ -546,15 +576,13 @@ def with_inputs_and_truth(ds: Any, v: Mapping[str, Any]) -> Any:
         ("torque", "N m", "tau applied, E sat(tau)"),
     ):
         out[name].attrs.update(units=unit, long_name=what)
-    if "u_bar_eta" not in ds:
-        return out
-    d_eta, d_rho = total_disturbances_from_log(
-        {k: ds[k].values for k in _TRUTH_INPUTS}, _plant_params(v), _model_params(v)
-    )
-    lead = ds["position"].dims[:-1]
+    return out
+
+
+def _with_truth(out: Any, lead: tuple, d_eta: np.ndarray, d_rho: np.ndarray) -> Any:
     out = out.assign(
-        d_true_eta=((*lead, "d_hat_eta_component"), np.asarray(d_eta)),
-        d_true_rho=((*lead, "d_hat_rho_component"), np.asarray(d_rho)),
+        d_true_eta=((*lead, "d_hat_eta_component"), d_eta),
+        d_true_rho=((*lead, "d_hat_rho_component"), d_rho),
     )
     out["d_true_eta"].attrs.update(units="m/s^2", long_name="true Delta_eta (Sec. 3.1)")
     out["d_true_rho"].attrs.update(units="rad/s^2", long_name="true Delta_rho (Sec. 3.2)")
@@ -578,6 +606,7 @@ _scenario = functools.partial(
     sample=_sample,
     spread=_spread,
     derive=with_inputs_and_truth,
+    derive_trials=with_inputs_and_truth_trials,
 )
 _STEP = QuadrotorStepReference()
 

@@ -18,6 +18,7 @@ from the logged q, q', u_applied and d (:func:`lumped_truth`). Every key is sett
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -80,6 +81,7 @@ from fixedtime.scenarios.schema import (
     reals,
     vector,
 )
+from fixedtime.sim import programs
 from fixedtime.sim.loop import ClosedLoop
 
 PAPER = "space-manipulator-dobftsmc"
@@ -529,9 +531,11 @@ def _f_true_one(p_true: Any, p_model: Any, q: Any, qdot: Any, u: Any, d: Any) ->
     return lumped_uncertainty(p_true, p_model, q, qdot, qdd, d)
 
 
-_f_true_batch = jax.jit(
-    jax.vmap(jax.vmap(_f_true_one, in_axes=(None, None, 0, 0, 0, 0)), in_axes=(0, None, 0, 0, 0, 0))
-)
+@functools.partial(jax.jit, static_argnums=6)
+def _f_true_batch(p: Any, model: Any, q: Any, qdot: Any, u: Any, d: Any, _: None) -> Any:
+    """:func:`_f_true_one` over (trial, time); the last argument is the store's static."""
+    over_time = jax.vmap(_f_true_one, in_axes=(None, None, 0, 0, 0, 0))
+    return jax.vmap(over_time, in_axes=(0, None, 0, 0, 0, 0))(p, model, q, qdot, u, d)
 
 
 def lumped_truth(
@@ -543,8 +547,8 @@ def lumped_truth(
     model: SpaceManipulatorParams,
 ) -> np.ndarray:
     """f_true (eq. 10) from logs of shape (trials, time, 7), one true plant per trial;
-    NaN samples (a stopped trial) give NaN."""
-    p = stack(true_params)
+    NaN samples (a stopped trial) give NaN. A stored program (:mod:`fixedtime.sim.programs`):
+    a second process does not trace it."""
     args = [jnp.asarray(np.nan_to_num(a), dtype=float) for a in (q, qdot, u_applied, d)]
-    f = np.asarray(_f_true_batch(p, model, *args))
+    f = np.asarray(programs.call(_f_true_batch, (stack(true_params), model, *args), None))
     return np.where(np.isnan(q).any(-1, keepdims=True), np.nan, f)

@@ -551,6 +551,17 @@ def output_shapes(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
     return programs.output_shapes(_simulate_jit, (loop, jnp.asarray(x0, dtype=float)), cfg)
 
 
+@partial(jax.jit, static_argnums=2)
+def _initial_state_jit(loop: ClosedLoop, x0: Array, t0: float) -> tuple:
+    return initial_state(loop, x0, t0)
+
+
+def carry_shapes(loop: ClosedLoop, x0: Array, t0: float = 0.0) -> tuple:
+    """Shapes and dtypes of :func:`initial_state` (the scan's carry), without running it;
+    stored as :func:`output_shapes` are (no trace in a second process)."""
+    return programs.output_shapes(_initial_state_jit, (loop, jnp.asarray(x0, dtype=float)), t0)
+
+
 def _check_state(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> None:
     n = len(loop.plant.state_names)
     require(x0.shape == (n,), "x0", f"have {n} components {loop.plant.state_names}")

@@ -22,9 +22,10 @@ depends on, and a later call with the same key loads it instead of tracing:
 A loaded program is the same executable, so every result is the same, bit for bit
 (tested). Only a program XLA compiled here serializes whole (one read from JAX's cache
 serializes without its kernels; see ``fixedtime.batch.ahead``), so a program first
-compiled before this store existed is stored the next time XLA compiles it. The files
-live in ``programs/`` of the compile cache directory (``FIXEDTIME_JAX_CACHE``; empty
-disables both), readable by their owner only.
+compiled before this store existed is stored the next time XLA compiles it. The output
+shapes of a program that is only planned, never run (``output_shapes``), are stored the
+same way. The files live in ``programs/`` of the compile cache directory
+(``FIXEDTIME_JAX_CACHE``; empty disables both), readable by their owner only.
 
 The key is the code as it is on disk, as ``jax.jit``'s own cache is the code as it was
 first traced: a function or constant replaced at run time (a monkeypatch) is not seen.
@@ -115,11 +116,21 @@ def compile(  # noqa: A001
 
 
 def output_shapes(fn: Any, args: tuple, static: Any) -> Any:
-    """``fn.eval_shape(*args, static)``, from the stored program when there is one (no
-    trace)."""
+    """``fn.eval_shape(*args, static)``, from the stored program or the stored shapes when
+    there is one (no trace); shapes traced here are stored beside the programs (a program
+    only its shapes are asked of, such as a batch's one-trial layout, is never compiled)."""
     key = _key(fn, args, static)
     found = None if key is None else _lookup(key)
-    return fn.eval_shape(*args, static) if found is None else found[0].out_info
+    if found is not None:
+        return found[0].out_info
+    folder = directory()
+    path = None if key is None or folder is None else folder / f"{key}.shapes"
+    shapes = None if path is None else _read(path)
+    if shapes is None:
+        shapes = fn.eval_shape(*args, static)
+        if path is not None:
+            _write(path, shapes)
+    return shapes
 
 
 def has(fn: Any, args: tuple, static: Any) -> bool:
@@ -178,11 +189,9 @@ def read_program(path: Path) -> Any:
     None if there is none, or it is damaged or not this user's."""
     from jax.experimental.serialize_executable import deserialize_and_load
 
+    found = _read(path)
     try:
-        if path.stat().st_uid != os.getuid():  # only this user's own files are unpickled
-            return None
-        blob = zlib.decompress(path.read_bytes())
-        (executable, in_tree, out_tree), device_ids = pickle.loads(blob)
+        (executable, in_tree, out_tree), device_ids = found
         by_id = {d.id: d for d in jax.devices()}
         devices = [by_id[i] for i in device_ids]  # the devices it was compiled for
         return deserialize_and_load(executable, in_tree, out_tree, execution_devices=devices)
@@ -195,12 +204,32 @@ def write_program(path: Path, program: Any) -> bool:
     by its owner only; whether it was written."""
     from jax.experimental.serialize_executable import serialize
 
+    try:
+        devices = [d.id for d in program.runtime_executable().local_devices()]
+        found = (serialize(program), devices)
+    except Exception:  # noqa: BLE001 - not stored: the next run traces, as without a store
+        return False
+    return _write(path, found)
+
+
+def _read(path: Path) -> Any:
+    """What :func:`_write` pickled to ``path``; None if there is none, or it is damaged or
+    not this user's (only this user's own files are unpickled)."""
+    try:
+        if path.stat().st_uid != os.getuid():
+            return None
+        return pickle.loads(zlib.decompress(path.read_bytes()))
+    except Exception:  # noqa: BLE001 - none or damaged: trace instead
+        return None
+
+
+def _write(path: Path, obj: Any) -> bool:
+    """Pickle ``obj`` to ``path`` (zlib level 1: a fifth of a program's size) atomically,
+    readable by its owner only; whether it was written."""
     tmp = path.with_name(f"{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
     try:
         path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
-        devices = [d.id for d in program.runtime_executable().local_devices()]
-        blob = zlib.compress(pickle.dumps((serialize(program), devices)), 1)  # 1/5 the size
-        tmp.write_bytes(blob)
+        tmp.write_bytes(zlib.compress(pickle.dumps(obj), 1))
         tmp.chmod(0o600)
         tmp.replace(path)  # a reader sees all of it or nothing
         return True
