@@ -161,3 +161,25 @@ def test_reference_and_initial_state():
     np.testing.assert_allclose(q0 - np.asarray(ref.trajectory(0.0).q), sc.ref_space.INITIAL_ERROR)
     assert np.all(np.abs(q0 - np.asarray(ref.trajectory(0.0).q)) <= 0.5)
     np.testing.assert_array_equal(qd0, 0.0)
+
+
+def test_f_true_of_a_chunk_equals_each_trial_alone_bit_for_bit():
+    """The Monte Carlo chunk's ``derive_trials`` gives exactly what ``derive`` gives on
+    each trial alone, each trial with its own sampled true masses."""
+    import dataclasses
+
+    import xarray as xr
+
+    from fixedtime.batch.simulate import derived_trials
+
+    rng = np.random.default_rng(1)
+    logs = {k: rng.normal(size=(3, 40, 7)) for k in ("q", "qdot", "u_applied", "d")}
+    ds = xr.Dataset({k: (("trial", "time", "joint"), a) for k, a in logs.items()})
+    scenario, _, v, _ = prepare("space-manipulator/montecarlo", "dobftsmc", {})
+    values = [{**v, **scenario.sample(v, rng)} for _ in range(3)]
+    alone = dataclasses.replace(scenario, derive_trials=None)  # the trial-by-trial path
+    got, want = derived_trials(scenario, ds, values, 2), derived_trials(alone, ds, values, 2)
+    np.testing.assert_array_equal(got.f_true.values, want.f_true.values)
+    # each trial's own plant: trial 0's log under trial 1's masses gives another f_true
+    other = sc.with_f_true(ds.isel(trial=[0]), values[1]).f_true.values[0]
+    assert not np.array_equal(got.f_true.values[0], other)

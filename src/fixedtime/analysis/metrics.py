@@ -137,14 +137,17 @@ def _apply(
             cdim = comp if comp is not None else component_dim(x, dim)
         rest = [str(d) for d in x.dims if d not in (dim, cdim)]
         order += rest + ([cdim] if cdim is not None else [])
-        da = x.transpose(*order)
-        values = np.asarray(da.values, dtype=float)
+        # NumPy's transpose and the coordinates' variables: xarray's own transpose and
+        # coordinate DataArrays were most of a call on one trial (reports call it ~5000
+        # times over the claims distribution)
+        values = np.asarray(x.values, dtype=float).transpose([x.dims.index(d) for d in order])
         if reduce_component and cdim is None:
             values = values[..., None]
-        tw, yw = _window(np.asarray(da[dim].values, dtype=float), values, t_start, t_end)
+        t_dim = np.asarray(x.coords.variables[dim].values, dtype=float)
+        tw, yw = _window(t_dim, values, t_start, t_end)
         out = kernel(tw, yw)
         gone = {dim, cdim}
-        coords = {k: c for k, c in da.coords.items() if not gone.intersection(c.dims)}
+        coords = {k: c for k, c in x.coords.variables.items() if not gone.intersection(c.dims)}
         return xr.DataArray(out, dims=rest, coords=coords, name=x.name)
     if t is None:
         raise TypeError("NumPy input needs the sample times t")

@@ -20,7 +20,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import jax
@@ -489,6 +489,7 @@ TABLES = register_scenario(
         metrics=_arm_metrics,
         spread=_spread,
         derive=lambda ds, v: with_f_true(ds, v),
+        derive_trials=lambda ds, values: with_f_true_trials(ds, values),
     )
 )
 MONTECARLO = register_scenario(
@@ -505,6 +506,7 @@ MONTECARLO = register_scenario(
         metrics=_arm_metrics,
         sample=_sample,
         derive=lambda ds, v: with_f_true(ds, v),
+        derive_trials=lambda ds, values: with_f_true_trials(ds, values),
     )
 )
 
@@ -513,13 +515,32 @@ MONTECARLO = register_scenario(
 def with_f_true(ds: Any, v: Mapping[str, Any]) -> Any:
     """``ds`` with ``f_true`` (eq. 10, the true plant's lumped uncertainty, rad/s^2) computed
     from the logged q, q', u_applied and d, beside the observer's ``f_hat``."""
-    args = [np.asarray(ds[k].values) for k in ("q", "qdot", "u_applied", "d")]
+    args = [np.asarray(ds[k].values) for k in _TRUTH_INPUTS]
     batched = args[0].ndim == 3
     if not batched:
         args = [a[None] for a in args]
     f = lumped_truth(*args, [plant_params(v)] * args[0].shape[0], model_params(v))
+    return _with_f_true(ds, f if batched else f[0], batched)
+
+
+def with_f_true_trials(ds: Any, values: Sequence[Mapping[str, Any]]) -> Any:
+    """:func:`with_f_true` of a chunk (leading ``trial`` dim), each trial with its own true
+    plant: trial by trial on NumPy arrays (the program of one trial alone, so the same
+    bits), assigned to the chunk once."""
+    logs = [ds[k].transpose("trial", ...).values for k in _TRUTH_INPUTS]
+    f = [
+        lumped_truth(*(a[j : j + 1] for a in logs), [plant_params(v)], model_params(v))
+        for j, v in enumerate(values)
+    ]
+    return _with_f_true(ds, np.concatenate(f), batched=True)
+
+
+_TRUTH_INPUTS = ("q", "qdot", "u_applied", "d")
+
+
+def _with_f_true(ds: Any, f: np.ndarray, batched: bool) -> Any:
     dims = ("trial", "time", "f_true_component") if batched else ("time", "f_true_component")
-    out = ds.assign(f_true=(dims, f if batched else f[0]))
+    out = ds.assign(f_true=(dims, f))
     out = out.assign_coords(f_true_component=[str(j + 1) for j in range(f.shape[-1])])
     out["f_true"].attrs.update(units="rad/s^2", long_name="lumped uncertainty f_dis, eq. 10")
     return out
