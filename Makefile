@@ -23,9 +23,10 @@ lint: setup
 	$(BIN)/ruff check src tests benchmarks docs
 	$(BIN)/ruff format --check src tests benchmarks docs
 
-## lint, then the default test suite (heavier checks are marked slow)
+## lint, then the default test suite (heavier checks are marked slow), one process a core
+## (pytest-xdist; a file's tests stay in one process, so its module fixtures run once)
 test: lint
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto --dist loadfile
 
 # two processes: one long process compiling ~100 programs segfaulted inside XLA (each part
 # passes alone); the contract cases of test_scenarios.py run in their own
