@@ -7,11 +7,14 @@ point timed (positive, finite), and the figures are written. Option errors name 
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 _SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_scaling.py"
 TINY = ["--scenarios", "arm-admittance/fig2", "--trials", "1,8", "--horizon", "0.05"]
@@ -44,7 +47,13 @@ def test_tiny_grid_reports_every_point_and_plots(tmp_path):
     assert "arm-admittance/fig2 (nsft)" in proc.stdout
 
 
-def test_option_errors_name_the_option():
+def test_option_errors_name_the_option(capsys, monkeypatch):
+    """The script's own parser, in this process (a subprocess a case cost 4 s of imports):
+    exit status 2 and the option's name on stderr, as the command line shows them."""
+    monkeypatch.syspath_prepend(str(_SCRIPT.parent))  # its sibling bench_montecarlo
+    spec = importlib.util.spec_from_file_location("bench_scaling", _SCRIPT)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
     for args, message in [
         (["--trials", "1,x"], "--trials must be positive integers"),
         (["--trials", "0"], "--trials must be positive integers"),
@@ -53,5 +62,7 @@ def test_option_errors_name_the_option():
         (["--scenarios", "nope/x"], "unknown scenario 'nope/x'"),
         (["--set", "nokey=1"], "--set"),
     ]:
-        proc = run(*args)
-        assert proc.returncode == 2 and message in proc.stderr, (args, proc.stderr)
+        with pytest.raises(SystemExit) as exit_:
+            bench.parse(args)
+        err = capsys.readouterr().err
+        assert exit_.value.code == 2 and message in err, (args, err)
