@@ -28,7 +28,7 @@ def _lanes(n: int, batch: int, t_final: float = SHORT["t_final"]):
 def test_an_adopted_program_runs_only_the_calls_it_takes():
     lp, xs, cfg = _lanes(4, 4)
     ref = sim_loop.simulate_batch(lp, xs, cfg, split=False)
-    compiled = Counting(sim_loop.lower_batch(lp, xs, cfg).compile())
+    compiled = Counting(sim_loop.compile_batch(lp, xs, cfg)[0])
     try:
         assert sim_loop.adopt_program(compiled, lp, xs, cfg)
         assert sim_loop.has_program(lp, xs, cfg)

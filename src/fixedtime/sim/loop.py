@@ -484,14 +484,6 @@ def simulate_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig, split: bool = 
     return SimOutput(out.time, *per_trial)
 
 
-def lower_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> Any:
-    """``simulate_batch(..., split=False)``'s program traced for these shapes, not run
-    (JAX keeps the trace for the call); ``.compile()`` it to fill the persistent cache
-    ahead of a run."""
-    args, _, _ = _batch_arguments(loops, x0s, cfg, split=False)
-    return _simulate_batch_jit.lower(*args, cfg)
-
-
 def compile_batch(
     loops: ClosedLoop, x0s: Array, cfg: SimConfig, traced: Callable[[], None] | None = None
 ) -> tuple[Any, str]:
@@ -502,7 +494,7 @@ def compile_batch(
     return programs.compile(_simulate_batch_jit, args, cfg, traced)
 
 
-# programs of lower_batch compiled by another process and loaded here (fixedtime.batch.ahead),
+# programs of compile_batch compiled by another process and loaded here (fixedtime.batch.ahead),
 # by SimConfig: a call of simulate_batch whose arguments they take runs them without a trace
 _LOADED: dict[SimConfig, Any] = {}
 
@@ -521,7 +513,7 @@ def _takes(compiled: Any, args: tuple) -> bool:
 
 
 def adopt_program(compiled: Any, loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> bool:
-    """Run :func:`simulate_batch` (``split=False``) through ``compiled``, ``lower_batch(loops,
+    """Run :func:`simulate_batch` (``split=False``) through ``compiled``, ``compile_batch(loops,
     x0s, cfg)``'s program compiled by another process, whenever the arguments have these
     shapes; whether it takes them (if not, nothing changes)."""
     args, _, _ = _batch_arguments(loops, x0s, cfg, split=False)
