@@ -1,6 +1,7 @@
 """A stand-in paper for the tests of ``reproduce_papers``: what its reproduction does is read
-from ``plan.json`` beside its directory ({key: {"sleep": s, "fail": bool}}), and it records
-its process, its XLA environment and when it ran."""
+from ``plan.json`` beside its directory ({key: {"sleep": s, "fail": bool, "die": bool}}; a
+paper told to die ends its process), and it records its process, its XLA environment and
+when it ran."""
 
 from __future__ import annotations
 
@@ -22,6 +23,8 @@ def reproduce(out_dir: Path, runs, claims_trials: int = 0) -> Summary:
     t0 = time.time()
     runs.stage("simulating", f"{out.name}/run")
     time.sleep(plan.get("sleep", 0.0))
+    if plan.get("die"):
+        os._exit(3)
     if plan.get("fail"):
         raise RuntimeError(f"{out.name} was told to fail")
     record = {

@@ -155,3 +155,18 @@ def test_switched_off_and_damaged_files_trace_as_before(tmp_path, monkeypatch):
     (tmp_path / f"{key}.program").write_bytes(b"not a program")
     assert programs.read_program(tmp_path / f"{key}.program") is None
     assert not programs.has(_simulate_jit, (e.loop, jnp.asarray(e.x0, dtype=float)), e.config)
+
+
+def test_forget_drops_what_the_process_holds_and_keeps_the_files(tmp_path, monkeypatch):
+    """After :func:`programs.forget` (a reproduction process between papers) a program is
+    read again from its file, not held from before."""
+    monkeypatch.setattr(programs, "directory", lambda: tmp_path)
+    monkeypatch.setattr(programs, "_MEMORY", {})
+    _, _, _, e = prepare(FIG2, "tsm", {"t_final": 0.01})
+    args = (e.loop, jnp.asarray(e.x0, dtype=float))
+    first, _ = programs.compile(_simulate_jit, args, e.config)
+    assert programs.compile(_simulate_jit, args, e.config)[0] is first  # held
+    programs.forget()
+    assert programs._MEMORY == {}
+    again, origin = programs.compile(_simulate_jit, args, e.config)
+    assert origin == "stored" and again is not first

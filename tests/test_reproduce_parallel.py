@@ -1,6 +1,7 @@
-"""`fixedtime reproduce all` runs papers in parallel processes: each in its own process
-with one XLA device, the longest first, a failing paper reported after the others finish,
-and Ctrl-C stopping every paper with each named. Stand-in papers (tests/repro_support.py)
+"""`fixedtime reproduce all` runs papers in parallel processes: one process a job, each
+with one XLA device, taking the next paper (the longest first) when it finishes one; a
+failing paper reported after the others finish, and Ctrl-C stopping every paper with each
+named. Stand-in papers (tests/repro_support.py)
 keep it fast; `test_reproduce_parallel_equals_serial` (slow) runs real papers."""
 
 from __future__ import annotations
@@ -37,19 +38,20 @@ def _ran(tmp_path: Path, key: str) -> dict:
     return json.loads((tmp_path / key / "ran.json").read_text())
 
 
-def test_papers_run_at_once_in_their_own_processes_longest_first(tmp_path, papers):
+def test_papers_run_at_once_in_one_process_a_job_longest_first(tmp_path, papers):
     plan = {"short": {"sleep": 0.2}, "long": {"sleep": 2.0}, "mid": {"sleep": 1.0}}
     keys = papers(tmp_path, plan, walls={"long": 30.0, "mid": 20.0, "short": 10.0})
     got = dict(rp.reproduce_papers(keys, tmp_path, jobs=2))
     assert set(got) == set(plan) and all(s.ok for s in got.values())
     ran = {k: _ran(tmp_path, k) for k in plan}
     pids = {r["pid"] for r in ran.values()}
-    assert os.getpid() not in pids and len(pids) == 3  # one process a paper
+    assert os.getpid() not in pids and len(pids) == 2  # one process a job
     assert all("intra_op_parallelism_threads=1" in r["xla_flags"] for r in ran.values())
     assert all("device_count" not in r["xla_flags"] for r in ran.values())
     # long and mid start together; short waits for mid, the first to finish
     assert ran["mid"]["start"] < ran["long"]["end"] and ran["long"]["start"] < ran["mid"]["end"]
     assert ran["short"]["start"] >= ran["mid"]["end"] - 0.05
+    assert ran["short"]["pid"] == ran["mid"]["pid"]  # in the process that finished mid
     for k in plan:  # each paper's summary.json, as a serial run writes it
         assert json.loads((tmp_path / k / "summary.json").read_text())["key"] == k
 
@@ -62,6 +64,21 @@ def test_a_failing_paper_is_reported_after_the_others_finish(tmp_path, papers, c
             done.append(key)
     assert done == ["good"]
     assert "RuntimeError: bad was told to fail" in capsys.readouterr().err
+
+
+def test_a_paper_whose_process_dies_fails_and_the_next_takes_a_new_process(
+    tmp_path, papers, capsys
+):
+    plan = {"dies": {"die": True}, "slow": {"sleep": 3.0}, "after": {}}
+    keys = papers(tmp_path, plan, walls={"dies": 30.0, "slow": 20.0, "after": 10.0})
+    done = []
+    with pytest.raises(rp.ReproductionFailed, match=r"reproduction failed in: dies"):
+        for key, _ in rp.reproduce_papers(keys, tmp_path, jobs=2):
+            done.append(key)
+    assert sorted(done) == ["after", "slow"]
+    assert "[dies] its process ended with exit code 3" in capsys.readouterr().err
+    pids = {k: _ran(tmp_path, k)["pid"] for k in ("slow", "after")}
+    assert pids["after"] != pids["slow"]  # a new process, started while slow still ran
 
 
 def test_jobs_must_be_positive(tmp_path, papers):
@@ -78,15 +95,17 @@ signal.signal(signal.SIGINT, signal.default_int_handler)
 from fixedtime.cli import app
 from fixedtime.report import reproduce as rp
 rp.REPRODUCTIONS.clear()
-rp.REPRODUCTIONS.update({{"one": "{fake}", "two": "{fake}"}})
+rp.REPRODUCTIONS.update({{k: "{fake}" for k in {keys!r}}})
 sys.argv = ["fixedtime", "reproduce", "all", "--out", "{out}", "--no-progress", "--jobs", "2"]
 app()
 """
 
 
-def test_ctrl_c_stops_every_paper_and_names_each(tmp_path):
-    (tmp_path / "plan.json").write_text(json.dumps({"one": {"sleep": 60}, "two": {"sleep": 60}}))
-    script = textwrap.dedent(SCRIPT.format(fake=FAKE, out=tmp_path))
+def _interrupt(tmp_path: Path, plan: dict, group: bool) -> tuple[int, str, str]:
+    """``fixedtime reproduce all --jobs 2`` of stand-in papers, sent SIGINT 2 s after the
+    first two started: to its whole process group (Ctrl-C) or to the command alone."""
+    (tmp_path / "plan.json").write_text(json.dumps(plan))
+    script = textwrap.dedent(SCRIPT.format(fake=FAKE, out=tmp_path, keys=list(plan)))
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), *sys.path])}
     proc = subprocess.Popen(
         [sys.executable, "-c", script], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -94,27 +113,98 @@ def test_ctrl_c_stops_every_paper_and_names_each(tmp_path):
     )  # fmt: skip
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:  # both papers started (each writes its dir)
-        if all((tmp_path / k).is_dir() for k in ("one", "two")):
+        if sum((tmp_path / k).is_dir() for k in plan) >= 2:
             break
         time.sleep(0.2)
     time.sleep(2.0)
-    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal sends: the whole group
+    (os.killpg if group else os.kill)(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
+    return proc.returncode, out, err
+
+
+def test_ctrl_c_stops_every_paper_and_names_each(tmp_path):
+    code, _, err = _interrupt(tmp_path, {"one": {"sleep": 60}, "two": {"sleep": 60}}, True)
+    assert code == 130, err
     assert "interrupted: " in err and "--resume" in err
     assert "one, while simulating one/run" in err and "two, while simulating two/run" in err
 
 
+def test_sigint_to_the_command_alone_stops_its_processes_after_5_s(tmp_path):
+    """The papers' processes are sent SIGINT 5 s after the command had it; a paper that
+    finishes meanwhile is reported, and its process, which would have taken the next
+    paper, exits."""
+    plan = {"first": {"sleep": 60}, "second": {"sleep": 4.0}, "third": {"sleep": 60}}
+    t0 = time.monotonic()
+    code, out, err = _interrupt(tmp_path, plan, False)
+    assert code == 130, err
+    assert "second: 1 claims reproduced" in out
+    assert "first, while simulating first/run" in err and "third" not in err
+    assert not (tmp_path / "third").exists()  # not started after the interrupt
+    assert time.monotonic() - t0 < 40
+
+
+def _gone(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
+    except FileNotFoundError:
+        return True
+    return state in ("Z", "X")  # exited, not yet reaped
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads /proc")
+def test_processes_end_when_the_command_is_killed(tmp_path):
+    """Killed (SIGKILL: nothing runs in it), the command leaves no process waiting for a
+    next paper: each finishes the paper it had and exits."""
+    (tmp_path / "plan.json").write_text(json.dumps({"first": {"sleep": 2}, "second": {"sleep": 2}}))
+    script = textwrap.dedent(SCRIPT.format(fake=FAKE, out=tmp_path, keys=["first", "second"]))
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), *sys.path])}
+    proc = subprocess.Popen([sys.executable, "-c", script], env=env, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not all(
+        (tmp_path / k).is_dir() for k in ("first", "second")
+    ):
+        time.sleep(0.1)
+    proc.kill()
+    proc.wait()
+    while time.monotonic() < deadline and not all(
+        (tmp_path / k / "ran.json").exists() for k in ("first", "second")
+    ):
+        time.sleep(0.1)
+    pids = [_ran(tmp_path, k)["pid"] for k in ("first", "second")]
+    end = time.monotonic() + 15
+    while time.monotonic() < end and not all(_gone(p) for p in pids):
+        time.sleep(0.2)
+    assert all(_gone(p) for p in pids), pids
+
+
 @pytest.mark.slow
 def test_reproduce_parallel_equals_serial(tmp_path):
-    """Two real papers in two processes give the numbers of one process, bit for bit (the
-    claims distributions aside: Monte Carlo stores, compared in docs/benchmarks.md)."""
+    """Two real papers in two processes, and the same two one after the other in one
+    reproduction process (what a process does when it takes the next paper), give the
+    numbers of one process, bit for bit (the claims distributions aside: Monte Carlo
+    stores, compared in docs/benchmarks.md)."""
+    import multiprocessing as mp
+
     from results_support import result_differences
 
-    keys = ["arm-admittance", "uvms"]
+    keys = ["uvms", "arm-admittance"]
     par = dict(rp.reproduce_papers(keys, tmp_path / "par", claims_trials=0, jobs=2))
     ser = dict(rp.reproduce_papers(keys, tmp_path / "ser", claims_trials=0, jobs=1))
-    assert set(par) == set(ser) == set(keys)
+    ctx = mp.get_context("spawn")
+    results = ctx.Queue()
+    worker = rp._Process.start(ctx, results, 0)
+    for key in keys:
+        worker.inbox.put((key, rp.REPRODUCTIONS[key], tmp_path / "one" / key, "simulate",
+                          False, 0))  # fmt: skip
+    one = {}
+    for _ in keys:
+        key, status, summary = results.get(timeout=1800)
+        assert status == "done", summary
+        one[key] = summary
+    worker.end()
+    assert set(par) == set(ser) == set(one) == set(keys)
     assert result_differences(tmp_path / "par", tmp_path / "ser") == []
+    assert result_differences(tmp_path / "one", tmp_path / "ser") == []
     for key in keys:
         assert [c.holds for c in par[key].claims] == [c.holds for c in ser[key].claims]
+        assert [c.holds for c in one[key].claims] == [c.holds for c in ser[key].claims]

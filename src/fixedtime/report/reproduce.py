@@ -122,34 +122,76 @@ COLD_WALL_S = {
 }
 
 
-def _child(
-    key: str,
-    module: str,
-    out_dir: Path,
-    mode: str,
-    progress: bool,
-    claims_trials: int | None,
-    queue: Any,
-) -> None:
-    """One paper (``key``, its reproduction ``module``) in its own process: the Monte Carlo
-    workers' XLA environment (one device, no intra-op threads: the process keeps to one
-    core), the outcome on ``queue``."""
+def _worker(inbox: Any, results: Any) -> None:
+    """A process that reproduces papers one after another (tasks from ``inbox``, until
+    None), each in the Monte Carlo workers' XLA environment (one device, no intra-op
+    threads: the process keeps to one core), each outcome on ``results``. It imports the
+    toolkit once for all its papers and forgets each paper's programs after it; it ends
+    after Ctrl-C."""
     import traceback
 
     from fixedtime.batch.ahead import adopt_worker_env
+    from fixedtime.sim import programs
 
-    REPRODUCTIONS[key] = module
     try:
-        adopt_worker_env()
-        summary = reproduce_paper(key, out_dir, mode, progress, claims_trials, bar=False)
-    except ReproductionInterrupted as exc:
-        queue.put((key, "interrupted", exc.doing))
-    except KeyboardInterrupt:
-        queue.put((key, "interrupted", "starting"))
-    except BaseException:
-        queue.put((key, "error", traceback.format_exc()))
-    else:
-        queue.put((key, "done", summary))
+        while (task := _next_task(inbox)) is not None:
+            key, module, out_dir, mode, progress, claims_trials = task
+            REPRODUCTIONS[key] = module
+            try:
+                adopt_worker_env()
+                summary = reproduce_paper(key, out_dir, mode, progress, claims_trials, bar=False)
+            except ReproductionInterrupted as exc:
+                results.put((key, "interrupted", exc.doing))
+                return
+            except KeyboardInterrupt:
+                results.put((key, "interrupted", "starting"))
+                return
+            except BaseException:
+                results.put((key, "error", traceback.format_exc()))
+            else:
+                results.put((key, "done", summary))
+            programs.forget()
+    except KeyboardInterrupt:  # Ctrl-C while waiting for a paper
+        return
+
+
+def _next_task(inbox: Any) -> Any:
+    """The next task on ``inbox``; None once the parent process has ended (killed: no
+    process is left waiting for it)."""
+    import multiprocessing as mp
+    import queue as queues
+
+    parent = mp.parent_process()
+    while True:
+        try:
+            return inbox.get(timeout=1.0)
+        except queues.Empty:
+            if parent is not None and not parent.is_alive():
+                return None
+
+
+@dataclass
+class _Process:
+    """A :func:`_worker` process and its task queue."""
+
+    proc: Any
+    inbox: Any
+
+    @classmethod
+    def start(cls, ctx: Any, results: Any, n: int) -> _Process:
+        inbox = ctx.Queue()
+        proc = ctx.Process(target=_worker, args=(inbox, results), name=f"fixedtime-reproduce-{n}")
+        proc.start()
+        return cls(proc, inbox)
+
+    def end(self, timeout: float = 30.0) -> None:
+        """No more papers: let it exit (terminated if it has not after ``timeout``)."""
+        if self.proc.is_alive():
+            self.inbox.put(None)
+        self.proc.join(timeout)
+        if self.proc.is_alive():
+            self.proc.terminate()
+            self.proc.join()
 
 
 class ReproductionFailed(RuntimeError):
@@ -165,12 +207,12 @@ def reproduce_papers(
     jobs: int = 1,
 ) -> Iterator[tuple[str, Summary]]:
     """Each paper of ``keys`` into ``out_root/<key>`` (:func:`reproduce_paper`), yielding
-    ``(key, summary)`` as it finishes. ``jobs > 1`` runs that many papers at once, each
-    in its own process on one core, the longest first (:data:`COLD_WALL_S`). The results
-    are those of one process: every batch is one single-device program either way.
-    Ctrl-C stops every paper (each keeps what it wrote) and raises
-    :class:`ReproductionInterrupted` naming them; a paper whose process fails raises
-    :class:`ReproductionFailed` once the others are done."""
+    ``(key, summary)`` as it finishes. ``jobs > 1`` runs that many papers at once in as
+    many processes, each on one core and taking the next paper when it finishes one, the
+    longest first (:data:`COLD_WALL_S`). The results are those of one process: every batch
+    is one single-device program either way. Ctrl-C stops every paper (each keeps what it
+    wrote) and raises :class:`ReproductionInterrupted` naming them; a paper that raises, or
+    whose process dies, raises :class:`ReproductionFailed` once the others are done."""
     out = Path(out_root)
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
@@ -184,17 +226,22 @@ def reproduce_papers(
     ctx = mp.get_context("spawn")
     results: Any = ctx.Queue()
     waiting = sorted(keys, key=lambda k: -COLD_WALL_S.get(k, 0.0))
-    running: dict[str, Any] = {}
+    running: dict[str, _Process] = {}  # paper -> the process reproducing it
+    idle: list[_Process] = []
+    started = 0
     failed: list[str] = []
     interrupted: list[tuple[str, str]] = []
 
     def settle(key: str, status: str, payload: Any) -> tuple[str, Summary] | None:
-        running.pop(key).join()
+        worker = running.pop(key)
         if status == "done":
+            idle.append(worker)
             return key, payload
         if status == "interrupted":
+            worker.proc.join()
             interrupted.append((key, payload))
         else:
+            idle.append(worker)
             print(f"[{key}] failed:\n{payload}", file=sys.stderr, flush=True)
             failed.append(key)
         return None
@@ -203,21 +250,22 @@ def reproduce_papers(
         while waiting or running:
             while waiting and len(running) < jobs and not interrupted:
                 key = waiting.pop(0)
-                task = (key, REPRODUCTIONS[key], out / key, mode, progress, claims_trials)
-                proc = ctx.Process(
-                    target=_child, args=(*task, results), name=f"fixedtime-reproduce-{key}"
+                if not idle:
+                    idle.append(_Process.start(ctx, results, started))
+                    started += 1
+                running[key] = idle.pop()
+                running[key].inbox.put(
+                    (key, REPRODUCTIONS[key], out / key, mode, progress, claims_trials)
                 )
-                proc.start()
-                running[key] = proc
             if not running:
                 break
             try:
                 done = settle(*results.get(timeout=1.0))
             except queues.Empty:
-                for key, proc in list(running.items()):
-                    if not proc.is_alive() and proc.exitcode != 0:
+                for key, worker in list(running.items()):
+                    if not worker.proc.is_alive() and worker.proc.exitcode != 0:
                         running.pop(key)
-                        print(f"[{key}] its process ended with exit code {proc.exitcode}",
+                        print(f"[{key}] its process ended with exit code {worker.proc.exitcode}",
                               file=sys.stderr, flush=True)  # fmt: skip
                         failed.append(key)
                 continue
@@ -227,6 +275,11 @@ def reproduce_papers(
         waiting.clear()
         yield from _stop(running, results, interrupted)
         interrupted = interrupted or [("between papers", "starting the next")]
+    finally:  # a process still on a paper (the caller stopped early) exits after it
+        for worker in running.values():
+            worker.inbox.put(None)
+        for worker in idle:
+            worker.end()
     if interrupted:
         (paper, doing), *more = interrupted
         raise ReproductionInterrupted(paper, doing, tuple(more))
@@ -235,7 +288,7 @@ def reproduce_papers(
 
 
 def _stop(
-    running: dict[str, Any], results: Any, interrupted: list[tuple[str, str]]
+    running: dict[str, _Process], results: Any, interrupted: list[tuple[str, str]]
 ) -> list[tuple[str, Summary]]:
     """After Ctrl-C: every running paper stops and says where (its process had the same
     SIGINT from the terminal; after 5 s it is sent one, after 60 s more it is terminated).
@@ -244,25 +297,28 @@ def _stop(
     import signal
 
     finished: list[tuple[str, Summary]] = []
-    steps = [(5.0, lambda p: os.kill(p.pid, signal.SIGINT)), (60.0, lambda p: p.terminate())]
+    steps = [
+        (5.0, lambda w: os.kill(w.proc.pid, signal.SIGINT)),
+        (60.0, lambda w: w.proc.terminate()),
+    ]
     deadline = time.monotonic() + steps[0][0]
     while running:
         try:
             key, status, payload = results.get(timeout=0.5)
         except queues.Empty:
-            for key, proc in list(running.items()):
-                if not proc.is_alive():
+            for key, worker in list(running.items()):
+                if not worker.proc.is_alive():
                     running.pop(key)
-                    interrupted.append((key, f"stopping (exit code {proc.exitcode})"))
+                    interrupted.append((key, f"stopping (exit code {worker.proc.exitcode})"))
             if running and time.monotonic() > deadline:
                 if not steps:
                     break
                 _, act = steps.pop(0)
-                for proc in running.values():
-                    act(proc)
+                for worker in running.values():
+                    act(worker)
                 deadline = time.monotonic() + (steps[0][0] if steps else 10.0)
             continue
-        running.pop(key).join()
+        running.pop(key).end()  # a paper that finished or failed meanwhile: no next one
         if status == "done":
             finished.append((key, payload))
         else:

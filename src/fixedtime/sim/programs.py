@@ -139,6 +139,15 @@ def has(fn: Any, args: tuple, static: Any) -> bool:
     return key is not None and _lookup(key) is not None
 
 
+def forget() -> None:
+    """Drop the programs this process holds (its own and JAX's in-memory caches): a
+    process that moves on to other work (another paper) keeps no executable it will not
+    run again. The stored ones stay on disk."""
+    with _LOCK:
+        _MEMORY.clear()
+    jax.clear_caches()
+
+
 def _key(fn: Any, args: tuple, static: Any) -> str | None:
     if directory() is None:
         return None
