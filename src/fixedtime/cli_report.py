@@ -70,8 +70,9 @@ def reproduce(
     jobs: Annotated[
         int | None,
         typer.Option(
-            help="Papers reproduced at once, each in its own process on one core (default: "
-            "the usable cores); 1 runs them one after the other in this process.",
+            help="Papers reproduced at once, by as many processes on one core each, each "
+            "taking the next paper when it finishes one (default: the usable cores); 1 runs "
+            "them one after the other in this process.",
             min=1,
             show_default=False,
         ),
