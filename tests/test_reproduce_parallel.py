@@ -1,8 +1,8 @@
 """`fixedtime reproduce all` runs papers in parallel processes: one process a job, each
 with one XLA device, taking the next paper (the longest first) when it finishes one; a
 failing paper reported after the others finish, and Ctrl-C stopping every paper with each
-named. Stand-in papers (tests/repro_support.py)
-keep it fast; `test_reproduce_parallel_equals_serial` (slow) runs real papers."""
+named. Stand-in papers (tests/repro_support.py) keep it fast;
+`test_reproduce_parallel_equals_serial` (slow) runs real papers."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ import sys
 import textwrap
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -101,21 +102,25 @@ app()
 """
 
 
-def _interrupt(tmp_path: Path, plan: dict, group: bool) -> tuple[int, str, str]:
-    """``fixedtime reproduce all --jobs 2`` of stand-in papers, sent SIGINT 2 s after the
-    first two started: to its whole process group (Ctrl-C) or to the command alone."""
+def _command(tmp_path: Path, plan: dict, **popen: Any) -> subprocess.Popen:
+    """``fixedtime reproduce all --jobs 2`` of stand-in papers, started once two of them
+    have (each writes its directory)."""
     (tmp_path / "plan.json").write_text(json.dumps(plan))
     script = textwrap.dedent(SCRIPT.format(fake=FAKE, out=tmp_path, keys=list(plan)))
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), *sys.path])}
     proc = subprocess.Popen(
-        [sys.executable, "-c", script], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        text=True, start_new_session=True,
-    )  # fmt: skip
+        [sys.executable, "-c", script], env=env, start_new_session=True, **popen
+    )
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:  # both papers started (each writes its dir)
-        if sum((tmp_path / k).is_dir() for k in plan) >= 2:
-            break
-        time.sleep(0.2)
+    while time.monotonic() < deadline and sum((tmp_path / k).is_dir() for k in plan) < 2:
+        time.sleep(0.1)
+    return proc
+
+
+def _interrupt(tmp_path: Path, plan: dict, group: bool) -> tuple[int, str, str]:
+    """The command sent SIGINT 2 s after two papers started: to its whole process group
+    (Ctrl-C) or to the command alone."""
+    proc = _command(tmp_path, plan, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(2.0)
     (os.killpg if group else os.kill)(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=120)
@@ -155,17 +160,10 @@ def _gone(pid: int) -> bool:
 def test_processes_end_when_the_command_is_killed(tmp_path):
     """Killed (SIGKILL: nothing runs in it), the command leaves no process waiting for a
     next paper: each finishes the paper it had and exits."""
-    (tmp_path / "plan.json").write_text(json.dumps({"first": {"sleep": 2}, "second": {"sleep": 2}}))
-    script = textwrap.dedent(SCRIPT.format(fake=FAKE, out=tmp_path, keys=["first", "second"]))
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), *sys.path])}
-    proc = subprocess.Popen([sys.executable, "-c", script], env=env, start_new_session=True)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not all(
-        (tmp_path / k).is_dir() for k in ("first", "second")
-    ):
-        time.sleep(0.1)
+    proc = _command(tmp_path, {"first": {"sleep": 2}, "second": {"sleep": 2}})
     proc.kill()
     proc.wait()
+    deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not all(
         (tmp_path / k / "ran.json").exists() for k in ("first", "second")
     ):
