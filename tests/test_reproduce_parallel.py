@@ -40,7 +40,8 @@ def _ran(tmp_path: Path, key: str) -> dict:
 
 
 def test_papers_run_at_once_in_one_process_a_job_longest_first(tmp_path, papers):
-    plan = {"short": {"sleep": 0.2}, "long": {"sleep": 2.0}, "mid": {"sleep": 1.0}}
+    # sleeps longer than the processes' start can differ on a loaded machine (1.1 s seen)
+    plan = {"short": {"sleep": 0.2}, "long": {"sleep": 6.0}, "mid": {"sleep": 3.0}}
     keys = papers(tmp_path, plan, walls={"long": 30.0, "mid": 20.0, "short": 10.0})
     got = dict(rp.reproduce_papers(keys, tmp_path, jobs=2))
     assert set(got) == set(plan) and all(s.ok for s in got.values())
@@ -70,7 +71,7 @@ def test_a_failing_paper_is_reported_after_the_others_finish(tmp_path, papers, c
 def test_a_paper_whose_process_dies_fails_and_the_next_takes_a_new_process(
     tmp_path, papers, capsys
 ):
-    plan = {"dies": {"die": True}, "slow": {"sleep": 3.0}, "after": {}}
+    plan = {"dies": {"die": True}, "slow": {"sleep": 6.0}, "after": {}}
     keys = papers(tmp_path, plan, walls={"dies": 30.0, "slow": 20.0, "after": 10.0})
     done = []
     with pytest.raises(rp.ReproductionFailed, match=r"reproduction failed in: dies"):
