@@ -159,14 +159,21 @@ def test_switched_off_and_damaged_files_trace_as_before(tmp_path, monkeypatch):
 
 def test_forget_drops_what_the_process_holds_and_keeps_the_files(tmp_path, monkeypatch):
     """After :func:`programs.forget` (a reproduction process between papers) a program is
-    read again from its file, not held from before."""
+    read again from its file, not held from before. JAX's persistent cache is off for the
+    test, so that the first compile is XLA's (and stored) however often the test ran."""
     monkeypatch.setattr(programs, "directory", lambda: tmp_path)
     monkeypatch.setattr(programs, "_MEMORY", {})
     _, _, _, e = prepare(FIG2, "tsm", {"t_final": 0.01})
     args = (e.loop, jnp.asarray(e.x0, dtype=float))
-    first, _ = programs.compile(_simulate_jit, args, e.config)
-    assert programs.compile(_simulate_jit, args, e.config)[0] is first  # held
-    programs.forget()
-    assert programs._MEMORY == {}
-    again, origin = programs.compile(_simulate_jit, args, e.config)
+    was = jax.config.jax_enable_compilation_cache
+    jax.config.update("jax_enable_compilation_cache", False)
+    try:
+        first, source = programs.compile(_simulate_jit, args, e.config)
+        assert source == "compiled"
+        assert programs.compile(_simulate_jit, args, e.config)[0] is first  # held
+        programs.forget()
+        assert programs._MEMORY == {}
+        again, origin = programs.compile(_simulate_jit, args, e.config)
+    finally:
+        jax.config.update("jax_enable_compilation_cache", was)
     assert origin == "stored" and again is not first
