@@ -234,16 +234,15 @@ def reproduce_papers(
 
     def settle(key: str, status: str, payload: Any) -> tuple[str, Summary] | None:
         worker = running.pop(key)
-        if status == "done":
-            idle.append(worker)
-            return key, payload
-        if status == "interrupted":
+        if status == "interrupted":  # its process ends
             worker.proc.join()
             interrupted.append((key, payload))
-        else:
-            idle.append(worker)
-            print(f"[{key}] failed:\n{payload}", file=sys.stderr, flush=True)
-            failed.append(key)
+            return None
+        idle.append(worker)  # done or failed, it takes the next paper
+        if status == "done":
+            return key, payload
+        print(f"[{key}] failed:\n{payload}", file=sys.stderr, flush=True)
+        failed.append(key)
         return None
 
     try:
