@@ -10,7 +10,7 @@ import pytest
 from scipy import integrate, special
 
 import fixedtime  # noqa: F401  (float64)
-from fixedtime.core import fixed_time as ft
+from fixedtime import bounds as ft
 from fixedtime.core.validate import ParameterError
 
 XS = np.concatenate([-np.logspace(-6, 6, 41), np.logspace(-6, 6, 41)])
@@ -28,6 +28,28 @@ def test_registry_metadata():
         x = np.logspace(-6, 6, 7)
         f = np.asarray(jax.jit(s.rhs)(x))
         assert f.shape == x.shape and np.all(f[x > float(s.target)] < 0), name
+
+
+def test_registry_order_is_by_paper_and_module_of_each_system():
+    """One module per paper: a system lives in its paper's module, listed paper by paper."""
+    modules = {
+        "space-manipulator-dobftsmc": "fixedtime.bounds.space_manipulator",
+        "manipulator-admittance-rbfnn": "fixedtime.bounds.arm",
+        "uvms-ftdo-ismc": "fixedtime.bounds.uvms",
+        "quadrotor-ftdob-nftbs": "fixedtime.bounds.quadrotor",
+    }
+    papers = [cls.paper for cls in ft.SYSTEMS.values()]
+    assert papers == sorted(papers, key=list(modules).index)
+    for cls in ft.SYSTEMS.values():
+        assert cls.__module__ == modules[cls.paper], cls.name
+
+
+def test_register_refuses_a_name_twice():
+    with pytest.raises(ValueError, match="sm-theorem1"):
+        ft.register(ft.SmTheorem1)
+    with pytest.raises(KeyError, match="valid: sm-theorem1"):
+        ft.make_system("no-such-system")
+    assert ft.make_system("arm-T2", K1=2.0).K1 == 2.0
 
 
 @pytest.mark.parametrize("name", [n for n, c in ft.SYSTEMS.items() if c.state == "odd"])

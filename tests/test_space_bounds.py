@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 import fixedtime  # noqa: F401  (float64)
+from fixedtime import bounds as ft
 from fixedtime.controllers.space_dobftsmc import (
     DOBFTSMC,
     ReachingGains,
     SurfaceGains,
     reaching_exponent_regimes,
 )
-from fixedtime.core import fixed_time as ft
 from fixedtime.observers.predefined_time_observer import PredefinedTimeDOB
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import fixedtime  # noqa: F401  (float64)
-from fixedtime.core.fixed_time import SmObserver
+from fixedtime.bounds import SmObserver
 from fixedtime.core.pytree import replace, stack
 from fixedtime.core.validate import ParameterError
 from fixedtime.disturbances.signals import Zero

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from fixedtime.core.fixed_time import SYSTEMS, UvmsReaching
+from fixedtime.bounds import SYSTEMS, UvmsReaching
 from fixedtime.core.validate import ParameterError
 from fixedtime.report import uvms as rep
 from fixedtime.report.claims import TrialRun, mutation_flips

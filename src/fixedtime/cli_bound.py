@@ -22,7 +22,7 @@ from typing import Annotated
 
 import typer
 
-from fixedtime.core.fixed_time import SYSTEMS
+from fixedtime.bounds import SYSTEMS
 from fixedtime.core.validate import ParameterError
 from fixedtime.settings import SettingError, check_keys, parse_assignments
 

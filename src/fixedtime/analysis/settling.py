@@ -37,7 +37,7 @@ import jax.numpy as jnp
 import numpy as np
 from scipy import integrate
 
-from fixedtime.core.fixed_time import FixedTimeSystem
+from fixedtime.bounds import FixedTimeSystem
 from fixedtime.sim.integrators import rk4_step
 
 ZERO_LEVEL = 1e-100

@@ -35,14 +35,14 @@ import jax
 import jax.numpy as jnp
 from jax import Array
 
-from fixedtime.core.blocks import SignalInfo
-from fixedtime.core.fixed_time import (
+from fixedtime.bounds import (
     SmReaching,
     SmSliding,
     gain_n,
     lambda_exponent,
     sigma_exponent,
 )
+from fixedtime.core.blocks import SignalInfo
 from fixedtime.core.functions import sig
 from fixedtime.core.linalg import inner, solve_spd
 from fixedtime.core.pytree import pytree_dataclass, static_field

@@ -28,7 +28,7 @@ from fixedtime.analysis.metrics import (  # noqa: E402
     sign_changes_per_second,
     total_variation,
 )
-from fixedtime.core.fixed_time import ArmT1, ArmT2  # noqa: E402
+from fixedtime.bounds import ArmT1, ArmT2  # noqa: E402
 from fixedtime.plants.arm2 import ArmParams, gravity_vector, mass_matrix  # noqa: E402
 from fixedtime.report.claims import (  # noqa: E402
     Check,

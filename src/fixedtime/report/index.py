@@ -36,7 +36,7 @@ def bound_checks(paper: str, points: int = QUICK_POINTS) -> list[dict[str, Any]]
     ``fixedtime bound NAME --points N``: ``label`` says "not a bound (as printed)" where the
     printed bound is exceeded, with the corrected bound beside it."""
     from fixedtime.analysis.settling import default_initial_states, verify_bound
-    from fixedtime.core.fixed_time import SYSTEMS
+    from fixedtime.bounds import SYSTEMS
 
     rows = []
     for name, cls in SYSTEMS.items():

@@ -21,8 +21,8 @@ import numpy as np
 import xarray as xr
 
 from fixedtime.analysis.metrics import energy, iae, itae, settling_time
+from fixedtime.bounds import lambda_exponent, sigma_exponent
 from fixedtime.controllers.space_dobftsmc import DOBFTSMC, SurfaceGains
-from fixedtime.core.fixed_time import lambda_exponent, sigma_exponent
 from fixedtime.report.claims import (
     Check,
     Run,

@@ -32,7 +32,7 @@ from fixedtime.analysis.metrics import (  # noqa: E402
     total_variation,
 )
 from fixedtime.analysis.settling import verify_bound  # noqa: E402
-from fixedtime.core.fixed_time import UvmsReaching  # noqa: E402
+from fixedtime.bounds import UvmsReaching  # noqa: E402
 from fixedtime.core.functions import sig  # noqa: E402
 from fixedtime.disturbances.uvms import UvmsDisturbance  # noqa: E402
 from fixedtime.report.claims import (  # noqa: E402
