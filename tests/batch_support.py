@@ -75,7 +75,7 @@ def cli_script(path, argv: list[str]):
         textwrap.dedent(
             f"""
             import typer
-            from fixedtime.cli_montecarlo import register
+            from fixedtime.cli.montecarlo import register
             app = typer.Typer()
             app.callback()(lambda: None)
             register(app)

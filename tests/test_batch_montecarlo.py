@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 
 from batch_support import FIG2, SHORT, run_reference
 from fixedtime import batch as mc
-from fixedtime.cli_montecarlo import register
+from fixedtime.cli.montecarlo import register
 from fixedtime.settings import SettingError
 
 

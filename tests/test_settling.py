@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 import fixedtime  # noqa: F401  (float64)
 from fixedtime import bounds as ft
 from fixedtime.analysis import settling as st
-from fixedtime.cli_bound import register
+from fixedtime.cli.bound import register
 from fixedtime.core.pytree import pytree_dataclass
 
 X0 = np.logspace(-6, 6, 13)

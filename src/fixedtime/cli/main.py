@@ -218,9 +218,9 @@ def compare(
 
 
 def _register_subcommands() -> None:
-    from fixedtime.cli_bound import register as register_bound
-    from fixedtime.cli_montecarlo import register as register_montecarlo
-    from fixedtime.cli_report import register as register_report
+    from fixedtime.cli.bound import register as register_bound
+    from fixedtime.cli.montecarlo import register as register_montecarlo
+    from fixedtime.cli.report import register as register_report
 
     register_bound(app)
     register_montecarlo(app)
