@@ -10,8 +10,7 @@ import os
 import time
 from pathlib import Path
 
-from fixedtime.report.claims import Claim
-from fixedtime.report.reproduce import Summary
+from fixedtime.report.claims import Claim, Summary
 
 N_RUNS = 1
 
@@ -35,5 +34,5 @@ def reproduce(out_dir: Path, runs, claims_trials: int = 0) -> Summary:
     }
     (out / "ran.json").write_text(json.dumps(record))
     runs.progress.advance(stage="done", detail=f"{out.name}/run")
-    claim = Claim(f"{out.name} ran", "test", 1.0, holds=True)
-    return Summary(out.name, [claim], out, claims_trials)
+    claim = Claim(claim=f"{out.name} ran", source="test", ours=1.0, holds=True)
+    return Summary(paper=out.name, claims=[claim], out_dir=out, claims_trials=claims_trials)

@@ -25,9 +25,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 
+from fixedtime.report.claims import Claim, Summary, claims_frame  # noqa: E402
 from fixedtime.report.document import INDEX_NAV, Document, png_size, thumb_size  # noqa: E402
 from fixedtime.report.index import write_index, write_summary  # noqa: E402
-from fixedtime.report.reproduce import Claim, Summary, claims_frame  # noqa: E402
 
 WINDOW = (1280, 2000)
 PROBE = """<script>
@@ -132,10 +132,13 @@ def tiny_tree(root: Path) -> Path:
     for k in (2, 3, 10):
         _figure(out / f"fig{k}.png", k)
     claims = [
-        Claim("A claim that holds", "Sec. 1", 0.5, 1.0, True, "s"),
-        Claim("A claim that does not hold, with a long note", "Sec. 2", 2.0, 1.0, False, "s",
-              "x" * 300),
-        Claim("A claim without a verdict", "Sec. 3", "words", "more words"),
+        Claim(claim="A claim that holds", source="Sec. 1", ours=0.5, published=1.0, holds=True,
+              unit="s"),
+        Claim(claim="A claim that does not hold, with a long note", source="Sec. 2", ours=2.0,
+              published=1.0, holds=False, unit="s",
+              note="x" * 300),
+        Claim(claim="A claim without a verdict", source="Sec. 3", ours="words",
+              published="more words"),
     ]  # fmt: skip
     doc = Document("Reproduction: a tiny paper", nav=INDEX_NAV)
     doc.heading("Claims")
@@ -148,7 +151,11 @@ def tiny_tree(root: Path) -> Path:
         doc.image(f"fig{k}.png", f"Fig. {k}")
     doc.write(out)
     write_summary(
-        out, "arm-admittance", Summary("manipulator-admittance-rbfnn", claims, out), 3.5, "simulate"
+        out,
+        "arm-admittance",
+        Summary(paper="manipulator-admittance-rbfnn", claims=claims, out_dir=out),
+        3.5,
+        "simulate",
     )
     write_index(root)
     return out

@@ -88,7 +88,7 @@ CHECK = Check(
 
 def test_a_claim_without_a_way_to_break_it_is_refused():
     with pytest.raises(ValueError, match="needs a breaks perturbation"):
-        Check("c", "s", _settling, about(1.0), ("a",))
+        Check(claim="c", source="s", measure=_settling, rule=about(1.0), needs=("a",))
 
 
 def test_check_decides_and_its_mutation_flips():

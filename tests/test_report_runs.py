@@ -1,4 +1,4 @@
-"""Runs provider: a saved run replays as it was simulated; a missing, unfinished or
+"""RunSource provider: a saved run replays as it was simulated; a missing, unfinished or
 different run is refused with its directory named; Ctrl-C in `reproduce` exits 130."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import xarray as xr
 from typer.testing import CliRunner
 
 from fixedtime.cli import app
-from fixedtime.report.runs import ReplayError, Runs
+from fixedtime.report.runs import ReplayError, RunSource
 
 SHORT = {"t_final": 0.2}
 
@@ -19,13 +19,13 @@ SHORT = {"t_final": 0.2}
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "arm-admittance" / "runs" / "fig2" / "nsft"
-    res = Runs("arm-admittance").run("arm-admittance/fig2", "nsft", SHORT, out)
+    res = RunSource("arm-admittance").run("arm-admittance/fig2", "nsft", SHORT, out)
     return res, out
 
 
 def test_replay_equals_the_simulated_run(saved):
     res, out = saved
-    runs = Runs("arm-admittance", "replay")
+    runs = RunSource("arm-admittance", "replay")
     back = runs.run("arm-admittance/fig2", "nsft", SHORT, out)
     assert runs.loaded == ["fig2/nsft"] and runs.simulated == []
     xr.testing.assert_equal(back.dataset[["e", "u", "s"]], res.dataset[["e", "u", "s"]])
@@ -37,9 +37,11 @@ def test_replay_equals_the_simulated_run(saved):
 def test_replay_refuses_other_parameters_and_names_the_directory(saved):
     _, out = saved
     with pytest.raises(ReplayError, match=r"fig2/nsft was made with other parameters.*t_final"):
-        Runs("arm-admittance", "replay").run("arm-admittance/fig2", "nsft", {"t_final": 0.3}, out)
+        RunSource("arm-admittance", "replay").run(
+            "arm-admittance/fig2", "nsft", {"t_final": 0.3}, out
+        )
     with pytest.raises(ReplayError, match=r"controller: saved 'nsft', now 'tsm'"):
-        Runs("arm-admittance", "replay").run("arm-admittance/fig2", "tsm", SHORT, out)
+        RunSource("arm-admittance", "replay").run("arm-admittance/fig2", "tsm", SHORT, out)
 
 
 def test_replay_refuses_a_missing_or_unfinished_run(saved, tmp_path):
@@ -48,7 +50,7 @@ def test_replay_refuses_a_missing_or_unfinished_run(saved, tmp_path):
         rf"{missing} is missing: run `fixedtime reproduce arm-admittance --out {tmp_path / 'res'}`"
     )
     with pytest.raises(ReplayError, match=msg):
-        Runs("arm-admittance", "replay").run("arm-admittance/fig2", "tsm", SHORT, missing)
+        RunSource("arm-admittance", "replay").run("arm-admittance/fig2", "tsm", SHORT, missing)
     _, out = saved
     unfinished = tmp_path / "runs" / "x"
     unfinished.mkdir(parents=True)
@@ -56,12 +58,12 @@ def test_replay_refuses_a_missing_or_unfinished_run(saved, tmp_path):
     rec["exit"] = {"status": "running"}
     (unfinished / "run.json").write_text(json.dumps(rec))
     with pytest.raises(ReplayError, match="unfinished"):
-        Runs("arm-admittance", "replay").run("arm-admittance/fig2", "nsft", SHORT, unfinished)
+        RunSource("arm-admittance", "replay").run("arm-admittance/fig2", "nsft", SHORT, unfinished)
 
 
 def test_resume_loads_what_is_saved_and_simulates_the_rest(saved, tmp_path):
     _, out = saved
-    runs = Runs("arm-admittance", "resume")
+    runs = RunSource("arm-admittance", "resume")
     runs.run("arm-admittance/fig2", "nsft", SHORT, out)
     runs.run("arm-admittance/fig2", "nsft", SHORT, tmp_path / "runs" / "new")
     assert runs.loaded == ["fig2/nsft"] and runs.simulated == ["new"]
@@ -96,14 +98,14 @@ def test_simulate_starts_a_saved_store_afresh_and_resume_reads_it(tmp_path):
 
     out = tmp_path / "arm-admittance" / "runs" / "claims" / "nsft"
     kw = {"seed": 0, "scheduler": "synchronous", "overrides": SHORT}
-    first = Runs("arm-admittance").montecarlo("arm-admittance/fig2", 4, out, **kw)
+    first = RunSource("arm-admittance").montecarlo("arm-admittance/fig2", 4, out, **kw)
     (out / "metrics.d" / "stray.csv").write_text("left by an older run\n")
-    again = Runs("arm-admittance")
+    again = RunSource("arm-admittance")
     second = again.montecarlo("arm-admittance/fig2", 4, out, **kw)
     assert again.simulated == ["claims/nsft"]
     assert len(load_manifest(out)["sessions"]) == 1  # a new store, not a resumed one
     assert not (out / "metrics.d" / "stray.csv").exists()
     xr.testing.assert_identical(first, second)
-    resumed = Runs("arm-admittance", "resume")
+    resumed = RunSource("arm-admittance", "resume")
     resumed.montecarlo("arm-admittance/fig2", 4, out, **kw)
     assert resumed.loaded == ["claims/nsft"] and resumed.simulated == []

@@ -60,9 +60,9 @@ def test_theorem_stage_two_holds(out):
 
 def _saved_runs(out):
     from fixedtime.report import arm_admittance as arm
-    from fixedtime.report.runs import Runs
+    from fixedtime.report.runs import RunSource
 
-    provider = Runs("arm-admittance", "replay")
+    provider = RunSource("arm-admittance", "replay")
     return arm, {
         name: provider.run(spec.scenario, spec.controller, dict(spec.overrides), out / "runs" / sub)
         for name, (spec, sub) in arm.RUNS.items()

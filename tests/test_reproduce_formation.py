@@ -83,9 +83,9 @@ def test_measured_numbers_are_the_papers_steady_state_not_its_timeline(out):
 
 def test_every_held_claim_flips_under_its_breaks_on_the_real_runs(out):
     from fixedtime.report import formation as rep
-    from fixedtime.report.runs import Runs
+    from fixedtime.report.runs import RunSource
 
-    runs = rep.gather(Runs("formation", "replay"), out / "runs")
+    runs = rep.gather(RunSource("formation", "replay"), out / "runs")
     held = [c for c in rep.checks() if c.decide(runs).holds]
     assert len(held) >= 5
     for check in held:

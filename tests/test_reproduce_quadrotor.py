@@ -9,7 +9,7 @@ import pytest
 
 from fixedtime.report import quadrotor as q
 from fixedtime.report.reproduce import reproduce_paper
-from fixedtime.report.runs import Runs
+from fixedtime.report.runs import RunSource
 
 
 @pytest.mark.slow
@@ -33,7 +33,7 @@ def test_quadrotor_reproduction(tmp_path):
     assert claims["The closed loop runs at the paper's 200 Hz with Table 2 gains"].holds
 
     # every held claim's breaks flips it on the real runs (replayed, not simulated)
-    provider = Runs("quadrotor", mode="replay")
+    provider = RunSource("quadrotor", mode="replay")
     rdir = out / "runs"
     named = {"table1": provider.run("quadrotor/table1", "nftbs", {"case": "all"}, rdir / "table1")}
     named["fig6"] = provider.run("quadrotor/fig6", "nftbs", {"case": "all"}, rdir / "fig6")

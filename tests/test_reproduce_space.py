@@ -48,12 +48,12 @@ def test_every_figure_and_table_is_written(reproduced):
 def test_every_held_claim_flips_when_broken_on_the_real_runs(reproduced):
     """Mutation test on the reproduction's own runs (replayed, not re-simulated)."""
     from fixedtime.report.claims import mutation_flips
-    from fixedtime.report.runs import Runs
+    from fixedtime.report.runs import RunSource
     from fixedtime.report.space_claims import all_checks
     from fixedtime.report.space_manipulator import paper_runs
 
     summary, out = reproduced
-    named = paper_runs(out, Runs("space-manipulator", "replay"))
+    named = paper_runs(out, RunSource("space-manipulator", "replay"))
     held = 0
     for check, claim in zip(all_checks(), summary.claims, strict=True):
         assert check.claim == claim.claim

@@ -67,9 +67,9 @@ def test_sweep_spans_four_decades_and_grows(out):
 
 def test_every_held_claim_flips_under_its_breaks_on_the_real_runs(out):
     from fixedtime.report import uvms as rep
-    from fixedtime.report.runs import Runs
+    from fixedtime.report.runs import RunSource
 
-    runs, _ = rep.gather(Runs("uvms", "replay"), out / "runs")
+    runs, _ = rep.gather(RunSource("uvms", "replay"), out / "runs")
     checks = rep.all_checks({"ics": runs["ics"].values})
     held = [c for c in checks if c.decide(runs).holds]
     assert len(held) >= 8

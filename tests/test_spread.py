@@ -56,9 +56,32 @@ def test_decide_over_adds_fractions_only_to_spread_checks(tmp_path, spread_id):
     def grow(runs):
         return {"nsft": perturb(runs["nsft"], e=runs["nsft"].dataset.e.values * 1e9)}
 
-    loose = Check("small", "s", _final_error, at_most(10.0), ("nsft",), breaks=grow, spread=True)
-    tight = Check("tiny", "s", _final_error, at_most(1e-12), ("nsft",), breaks=grow, spread=True)
-    local = Check("local", "s", _final_error, at_most(10.0), ("nsft",), breaks=grow)
+    loose = Check(
+        claim="small",
+        source="s",
+        measure=_final_error,
+        rule=at_most(10.0),
+        needs=("nsft",),
+        breaks=grow,
+        spread=True,
+    )
+    tight = Check(
+        claim="tiny",
+        source="s",
+        measure=_final_error,
+        rule=at_most(1e-12),
+        needs=("nsft",),
+        breaks=grow,
+        spread=True,
+    )
+    local = Check(
+        claim="local",
+        source="s",
+        measure=_final_error,
+        rule=at_most(10.0),
+        needs=("nsft",),
+        breaks=grow,
+    )
     trials = spread_trials(specs, 4, tmp_path / "t", seed=1)
     claims = [c.decide(trials[0]) for c in (loose, tight, local)]
     out = decide_over([loose, tight, local], claims, specs, 4, tmp_path / "t", seed=1)

@@ -34,7 +34,8 @@ from fixedtime.report.claims import (  # noqa: E402
     Check,
     Rule,
     Run,
-    Runs,
+    RunMap,
+    Summary,  # noqa: E402
     TrialRun,
     at_least,
     at_most,
@@ -42,8 +43,7 @@ from fixedtime.report.claims import (  # noqa: E402
     perturb,
 )
 from fixedtime.report.document import INDEX_NAV, Document  # noqa: E402
-from fixedtime.report.reproduce import Summary  # noqa: E402
-from fixedtime.report.runs import Runs as RunProvider  # noqa: E402
+from fixedtime.report.runs import RunSource  # noqa: E402
 from fixedtime.report.spread import RunSpec, decide_over  # noqa: E402
 
 PAPER = "manipulator-admittance-rbfnn"
@@ -271,23 +271,23 @@ def _comparison_checks(tsm: str, label: str) -> list[Check]:
     """The comparative claims of Sec. IV-A against one TSM run (``tsm``)."""
     src = "Sec. IV-A, Fig. 2"
 
-    def slower(runs: Runs) -> Runs:  # the NS transient three times slower
+    def slower(runs: RunMap) -> RunMap:  # the NS transient three times slower
         return {**runs, "nsft": stretched(runs["nsft"], "e", 3.0)}
 
-    def norm_ratio(band: float) -> Callable[[Runs], float]:
+    def norm_ratio(band: float) -> Callable[[RunMap], float]:
         return lambda r: _ratio(
             _settle(r[tsm].dataset, band)["norm"], _settle(r["nsft"].dataset, band)["norm"]
         )
 
-    def joint_ratio(r: Runs) -> float:
+    def joint_ratio(r: RunMap) -> float:
         out = []
         for band in BANDS:
             a, b = _settle(r["nsft"].dataset, band), _settle(r[tsm].dataset, band)
             out += [_ratio(b[f"joint {j}"], a[f"joint {j}"]) for j in (1, 2)]
         return float(np.min(out))
 
-    def norm_note(band: float) -> Callable[[Runs, float], str]:
-        def note(r: Runs, x: float) -> str:
+    def norm_note(band: float) -> Callable[[RunMap, float], str]:
+        def note(r: RunMap, x: float) -> str:
             a, b = _settle(r["nsft"].dataset, band), _settle(r[tsm].dataset, band)
             return (
                 f"settling of |e| into {band:g} rad: NS {a['norm']:.3f} s, {label} "
@@ -299,7 +299,7 @@ def _comparison_checks(tsm: str, label: str) -> list[Check]:
 
         return note
 
-    def joint_note(r: Runs, x: float) -> str:
+    def joint_note(r: RunMap, x: float) -> str:
         parts = []
         for band in BANDS:
             a, b = _settle(r["nsft"].dataset, band), _settle(r[tsm].dataset, band)
@@ -314,47 +314,47 @@ def _comparison_checks(tsm: str, label: str) -> list[Check]:
 
     checks = [
         Check(
-            f"NS converges faster than {label} (|e| into {band:g} rad)",
-            src,
-            norm_ratio(band),
-            at_least(1.0, "faster: TSM/NS settling > 1", strict=True),
-            ("nsft", tsm),
-            f"x ({label}/NS)",
-            "faster (no number given)",
-            norm_note(band),
-            slower,
+            claim=f"NS converges faster than {label} (|e| into {band:g} rad)",
+            source=src,
+            measure=norm_ratio(band),
+            rule=at_least(1.0, "faster: TSM/NS settling > 1", strict=True),
+            needs=("nsft", tsm),
+            unit=f"x ({label}/NS)",
+            published="faster (no number given)",
+            note=norm_note(band),
+            breaks=slower,
             spread=True,
         )
         for band in BANDS
     ]
     checks.append(
         Check(
-            f"NS converges faster than {label} on each joint (both bands)",
-            src,
-            joint_ratio,
-            at_least(1.0, "faster on every joint: each TSM/NS ratio > 1", strict=True),
-            ("nsft", tsm),
-            f"x ({label}/NS)",
-            "faster (no number given)",
-            joint_note,
-            slower,
+            claim=f"NS converges faster than {label} on each joint (both bands)",
+            source=src,
+            measure=joint_ratio,
+            rule=at_least(1.0, "faster on every joint: each TSM/NS ratio > 1", strict=True),
+            needs=("nsft", tsm),
+            unit=f"x ({label}/NS)",
+            published="faster (no number given)",
+            note=joint_note,
+            breaks=slower,
             spread=True,
         )
     )
     checks.append(
         Check(
-            f"NS has a smaller accumulated tracking error than {label} (IAE, both joints)",
-            src,
-            lambda r: _ratio(_iae(r[tsm]), _iae(r["nsft"])),
-            at_least(1.0, "better tracking: TSM/NS IAE > 1", strict=True),
-            ("nsft", tsm),
-            f"x ({label}/NS)",
-            "better tracking (no number given)",
-            lambda r, x: (
+            claim=f"NS has a smaller accumulated tracking error than {label} (IAE, both joints)",
+            source=src,
+            measure=lambda r: _ratio(_iae(r[tsm]), _iae(r["nsft"])),
+            rule=at_least(1.0, "better tracking: TSM/NS IAE > 1", strict=True),
+            needs=("nsft", tsm),
+            unit=f"x ({label}/NS)",
+            published="better tracking (no number given)",
+            note=lambda r, x: (
                 f"IAE summed over joints: NS {_iae(r['nsft']):.4f} rad s, "
                 f"{label} {_iae(r[tsm]):.4f} rad s"
             ),
-            slower,
+            breaks=slower,
             spread=True,
         )
     )
@@ -366,26 +366,26 @@ def fig2_checks(tsms: Mapping[str, str], t_final: float) -> list[Check]:
     -> label)."""
     names = ("nsft", *tsms)
 
-    def worst(r: Runs) -> float:
+    def worst(r: RunMap) -> float:
         return float(np.max([_settle(r[n].dataset, 1e-3)["norm"] for n in names]))  # NaN wins
 
-    def offset(r: Runs) -> Runs:  # the first TSM keeps a 0.01 rad offset after 2 s
+    def offset(r: RunMap) -> RunMap:  # the first TSM keeps a 0.01 rad offset after 2 s
         tsm = next(iter(tsms))
         return {**r, tsm: _windowed(r[tsm], "e", 2.0, np.inf, lambda v: v + 0.01)}
 
     converge = Check(
-        "Both controllers converge the angle tracking error",
-        "Sec. IV-A, Fig. 2",
-        worst,
-        at_most(t_final, f"|e| settles into 1e-3 rad within the {t_final:g} s run"),
-        names,
-        "s",
-        "both converge",
-        lambda r, x: (
+        claim="Both controllers converge the angle tracking error",
+        source="Sec. IV-A, Fig. 2",
+        measure=worst,
+        rule=at_most(t_final, f"|e| settles into 1e-3 rad within the {t_final:g} s run"),
+        needs=names,
+        unit="s",
+        published="both converge",
+        note=lambda r, x: (
             "settling of |e| into 1e-3 rad: "
             + ", ".join(f"{n} {_settle(r[n].dataset, 1e-3)['norm']:.3f} s" for n in names)
         ),
-        offset,
+        breaks=offset,
         spread=True,
     )
     out = [converge]
@@ -432,53 +432,53 @@ def theorem_checks(values: Mapping[str, Any], s_tol: float = 1e-3) -> list[Check
         ok = (np.abs(run.dataset.e) <= theta).all("e_component").values
         return _first_time(ok, _t(run))
 
-    def late_reach(r: Runs) -> Runs:
+    def late_reach(r: RunMap) -> RunMap:
         return {**r, "theorem": delayed(r["theorem"], "s", t1_max + 0.5)}
 
-    def late_band(r: Runs) -> Runs:
+    def late_band(r: RunMap) -> RunMap:
         return {**r, "manifold": delayed(r["manifold"], "e", t2 + 0.5)}
 
     src = "Theorem 1, stage 1"
     eig = f"lambda(M) in [{lmin:.4f}, {lmax:.4f}] kg m^2 over q2 for the model in use"
     return [
         Check(
-            "S reaches the manifold within T1 (eq. 35, lambda_min(M) as printed)",
-            src,
-            lambda r: reach(r["theorem"]),
-            at_most(t1_printed, "within T1: a one-sided bound"),
-            ("theorem",),
-            "s",
-            t1_printed,
-            lambda r, x: (
+            claim="S reaches the manifold within T1 (eq. 35, lambda_min(M) as printed)",
+            source=src,
+            measure=lambda r: reach(r["theorem"]),
+            rule=at_most(t1_printed, "within T1: a one-sided bound"),
+            needs=("theorem",),
+            unit="s",
+            published=t1_printed,
+            note=lambda r, x: (
                 f"first time |S_i| <= {s_tol:g} for good, no saturation or "
                 f"disturbance; {eig}; T1 with lambda_max(M) (the direction the inequality "
                 f"needs) {t1_max:.3f} s"
             ),
-            late_reach,
+            breaks=late_reach,
             spread=True,
         ),
         Check(
-            "S reaches the manifold within T1 with lambda_max(M) (our correction of eq. 34)",
-            src,
-            lambda r: reach(r["theorem"]),
-            at_most(t1_max, "within T1: a one-sided bound"),
-            ("theorem",),
-            "s",
-            t1_max,
-            "V = S^T M S / 2 <= lambda_max(M) |S|^2 / 2 is the inequality the proof needs; "
+            claim="S reaches the manifold within T1 with lambda_max(M) (our correction of eq. 34)",
+            source=src,
+            measure=lambda r: reach(r["theorem"]),
+            rule=at_most(t1_max, "within T1: a one-sided bound"),
+            needs=("theorem",),
+            unit="s",
+            published=t1_max,
+            note="V = S^T M S / 2 <= lambda_max(M) |S|^2 / 2 is the inequality the proof needs; "
             f"the printed lambda_min(M) gives a smaller number that is not a bound; {eig}",
-            late_reach,
+            breaks=late_reach,
             spread=True,
         ),
         Check(
-            "From S = 0, |e_i| <= theta within T2 (eq. 38)",
-            "Theorem 1, stage 2",
-            lambda r: band(r["manifold"]) - reach(r["manifold"]),
-            at_most(t2, "within T2: a one-sided bound"),
-            ("manifold",),
-            "s",
-            t2,
-            lambda r, x: (
+            claim="From S = 0, |e_i| <= theta within T2 (eq. 38)",
+            source="Theorem 1, stage 2",
+            measure=lambda r: band(r["manifold"]) - reach(r["manifold"]),
+            rule=at_most(t2, "within T2: a one-sided bound"),
+            needs=("manifold",),
+            unit="s",
+            published=t2,
+            note=lambda r, x: (
                 f"run started on S = 0 (q'(0) from eq. 20, |e_1(0)| = "
                 f"{float(np.abs(r['manifold'].dataset.e.isel(time=0, e_component=0))):.3f} "
                 f"> theta = {theta:g} rad), unsaturated, no disturbance: |S_i| <= {s_tol:g} "
@@ -486,7 +486,7 @@ def theorem_checks(values: Mapping[str, Any], s_tol: float = 1e-3) -> list[Check
                 f"{band(r['manifold']):.3f} s. On the Fig. 2 run e enters the band before S "
                 "reaches 0, so that run cannot test stage 2"
             ),
-            late_band,
+            breaks=late_band,
             spread=True,
         ),
     ]
@@ -500,7 +500,7 @@ def interaction_checks(values: Mapping[str, Any]) -> list[Check]:
     src3, src5 = "Sec. IV-B, Fig. 3", "Sec. IV-B, Fig. 5"
     one = lambda f: lambda r: f(r["inter"])  # noqa: E731
 
-    def with_inter(f: Callable[[Run], Run]) -> Callable[[Runs], Runs]:
+    def with_inter(f: Callable[[Run], Run]) -> Callable[[RunMap], RunMap]:
         return lambda r: {**r, "inter": f(r["inter"])}
 
     def unsettled_ref(run: Run) -> Run:  # q_r still 0.05 rad off q_d before the torque
@@ -531,7 +531,7 @@ def interaction_checks(values: Mapping[str, Any]) -> list[Check]:
     def late_error(r: Run) -> float:
         return _abs_max(r.dataset.e, 2.0, float(_t(r)[-1]))
 
-    def sat_note(r: Runs, x: float) -> str:
+    def sat_note(r: RunMap, x: float) -> str:
         run = r["inter"]
         sat, t = _saturated(run), _t(run)
         dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
@@ -544,10 +544,10 @@ def interaction_checks(values: Mapping[str, Any]) -> list[Check]:
             "Read as: saturated from t = 0 for an initial episode, then within the limit"
         )
 
-    def model_err(r: Runs) -> float:
+    def model_err(r: RunMap) -> float:
         return float(np.max(_model_errors(r["inter"])))
 
-    def model_note(r: Runs, x: float) -> str:
+    def model_note(r: RunMap, x: float) -> str:
         eg, em = _model_errors(r["inter"])
         ds = r["inter"].dataset
         _, G = _true_terms(r["inter"])
@@ -561,131 +561,133 @@ def interaction_checks(values: Mapping[str, Any]) -> list[Check]:
             "gravity"
         )
 
-    def biased_model(r: Runs) -> Runs:  # the networks settle at 10 % of the true terms
+    def biased_model(r: RunMap) -> RunMap:  # the networks settle at 10 % of the true terms
         run = r["inter"]
         M, G = _true_terms(run)
         good = perturb(run, G_hat=G, M_hat=M)
         return {**r, "inter": perturb(good, G_hat=0.1 * G, M_hat=0.1 * M)}
 
-    def d_over_k6(r: Runs) -> float:
+    def d_over_k6(r: RunMap) -> float:
         return _ratio(k6, float(np.abs(r["inter"].dataset.d).max()))
 
     return [
         Check(
-            "Before the interaction the modified reference coincides with q_d",
-            src3,
-            one(_before),
-            at_most(1e-2, "coincides: within 0.01 rad over the second before tau_e"),
-            ("inter",),
-            "rad",
-            "q_r -> q_d",
-            f"max |q_r - q_d| over [{on - 1:g}, {on:g}] s",
-            with_inter(unsettled_ref),
+            claim="Before the interaction the modified reference coincides with q_d",
+            source=src3,
+            measure=one(_before),
+            rule=at_most(1e-2, "coincides: within 0.01 rad over the second before tau_e"),
+            needs=("inter",),
+            unit="rad",
+            published="q_r -> q_d",
+            note=f"max |q_r - q_d| over [{on - 1:g}, {on:g}] s",
+            breaks=with_inter(unsettled_ref),
             spread=True,
         ),
         Check(
-            "The external torque makes q_r deviate from q_d",
-            src3,
-            lambda r: _ratio(_peak(r["inter"]), max(_before(r["inter"]), 1e-6)),
-            at_least(10.0, "a large change: peak during tau_e >= 10 x the deviation before"),
-            ("inter",),
-            "x",
-            "a large change",
-            lambda r, x: (
+            claim="The external torque makes q_r deviate from q_d",
+            source=src3,
+            measure=lambda r: _ratio(_peak(r["inter"]), max(_before(r["inter"]), 1e-6)),
+            rule=at_least(10.0, "a large change: peak during tau_e >= 10 x the deviation before"),
+            needs=("inter",),
+            unit="x",
+            published="a large change",
+            note=lambda r, x: (
                 f"max |q_r - q_d| over [{on:g}, {off:g}] s {_peak(r['inter']):.4f} rad, "
                 f"before {_before(r['inter']):.2e} rad"
             ),
-            with_inter(ignores_torque),
+            breaks=with_inter(ignores_torque),
             spread=True,
         ),
         Check(
-            "After the torque is withdrawn q_r returns to q_d",
-            src3,
-            lambda r: _ratio(_after_end(r["inter"]), _peak(r["inter"])),
-            at_most(0.1, "gradually coincides again: last second below 10 % of the peak"),
-            ("inter",),
-            "x peak",
-            "gradually coincides again",
-            lambda r, x: (
+            claim="After the torque is withdrawn q_r returns to q_d",
+            source=src3,
+            measure=lambda r: _ratio(_after_end(r["inter"]), _peak(r["inter"])),
+            rule=at_most(0.1, "gradually coincides again: last second below 10 % of the peak"),
+            needs=("inter",),
+            unit="x peak",
+            published="gradually coincides again",
+            note=lambda r, x: (
                 f"max |q_r - q_d| over the last second {_after_end(r['inter']):.2e} rad, "
                 f"peak {_peak(r['inter']):.4f} rad"
             ),
-            with_inter(stays_off),
+            breaks=with_inter(stays_off),
             spread=True,
         ),
         Check(
-            "The arm quickly tracks the modified trajectory",
-            "Sec. IV-B, Fig. 4",
-            one(late_error),
-            at_most(0.05, "quickly tracks: |q_r - q| <= 0.05 rad after the first 2 s"),
-            ("inter",),
-            "rad",
-            "tracks quickly",
-            lambda r, x: (
+            claim="The arm quickly tracks the modified trajectory",
+            source="Sec. IV-B, Fig. 4",
+            measure=one(late_error),
+            rule=at_most(0.05, "quickly tracks: |q_r - q| <= 0.05 rad after the first 2 s"),
+            needs=("inter",),
+            unit="rad",
+            published="tracks quickly",
+            note=lambda r, x: (
                 "max |q_r - q| after 2 s; |e| enters 1e-2 rad at "
                 f"{float(settling_time(r['inter'].dataset.e, band=1e-2, norm=True, t_end=on)):.3f}"
                 " s"
             ),
-            with_inter(lambda run: _windowed(run, "e", on, np.inf, lambda e: e + 0.07)),
+            breaks=with_inter(lambda run: _windowed(run, "e", on, np.inf, lambda e: e + 0.07)),
             spread=True,
         ),
         Check(
-            "The applied torque stays within the 50 N m input constraint",
-            src5,
-            lambda r: float(np.abs(r["inter"].dataset.u_applied).max()),
-            at_most(limit + 1e-9, "within the limit"),
-            ("inter",),
-            "N m",
-            limit,
-            "peak applied torque; the actuator block clips the commanded torque, so this "
+            claim="The applied torque stays within the 50 N m input constraint",
+            source=src5,
+            measure=lambda r: float(np.abs(r["inter"].dataset.u_applied).max()),
+            rule=at_most(limit + 1e-9, "within the limit"),
+            needs=("inter",),
+            unit="N m",
+            published=limit,
+            note="peak applied torque; the actuator block clips the commanded torque, so this "
             "checks that block",
-            with_inter(lambda run: _windowed(run, "u_applied", 10.0, 10.5, lambda u: 1.2 * u + 60)),
+            breaks=with_inter(
+                lambda run: _windowed(run, "u_applied", 10.0, 10.5, lambda u: 1.2 * u + 60)
+            ),
         ),
         Check(
-            "The torque is limited to 50 N m at the beginning",
-            src5,
-            one(_initial_episode_end),
-            Rule(
+            claim="The torque is limited to 50 N m at the beginning",
+            source=src5,
+            measure=one(_initial_episode_end),
+            rule=Rule(
                 lo=0.0,
                 lo_open=True,
                 hi=on,
                 words="saturated from t = 0, ends before tau_e, not again",
             ),
-            ("inter",),
-            "s",
-            "saturated at the beginning",
-            sat_note,
-            with_inter(sat_late),
+            needs=("inter",),
+            unit="s",
+            published="saturated at the beginning",
+            note=sat_note,
+            breaks=with_inter(sat_late),
             spread=True,
         ),
         Check(
-            "The RBF networks approximate M and G",
-            "Sec. III-B, IV-B (eq. 8-10, 28)",
-            model_err,
-            at_most(0.25, "approximated: relative error <= 25 %"),
-            ("inter",),
-            "",
-            "M, C, G approximated by RBFNN",
-            model_note,
-            biased_model,
+            claim="The RBF networks approximate M and G",
+            source="Sec. III-B, IV-B (eq. 8-10, 28)",
+            measure=model_err,
+            rule=at_most(0.25, "approximated: relative error <= 25 %"),
+            needs=("inter",),
+            unit="",
+            published="M, C, G approximated by RBFNN",
+            note=model_note,
+            breaks=biased_model,
             spread=True,
         ),
         Check(
-            "The robust gain bounds the lumped disturbance, K6_i >= |E_i|",
-            "Sec. III-B (after eq. 27), used in eq. 31",
-            d_over_k6,
-            at_least(
+            claim="The robust gain bounds the lumped disturbance, K6_i >= |E_i|",
+            source="Sec. III-B (after eq. 27), used in eq. 31",
+            measure=d_over_k6,
+            rule=at_least(
                 1.0, "K6_i >= |E_i|; |d| stands in for |E| (approximation errors not measured)"
             ),
-            ("inter",),
-            "x",
-            "K6_i >= |E_i|",
-            lambda r, x: (
+            needs=("inter",),
+            unit="x",
+            published="K6_i >= |E_i|",
+            note=lambda r, x: (
                 f"min K6 = {k6:g} N m against max |d_i| = "
                 f"{float(np.abs(r['inter'].dataset.d).max()):.2f} N m: the proof's condition "
                 "fails at the paper's gains; the UUB term K5 S and tau0 absorb d instead"
             ),
-            with_inter(lambda run: perturb(run, d=run.dataset.d.values + 1.0)),
+            breaks=with_inter(lambda run: perturb(run, d=run.dataset.d.values + 1.0)),
         ),
     ]
 
@@ -775,10 +777,10 @@ def chattering_table(runs: Mapping[str, Run], labels: Mapping[str, str]) -> pd.D
     return pd.DataFrame(rows)
 
 
-def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int = 0) -> Summary:
+def reproduce(out_dir: Path, runs: RunSource | None = None, claims_trials: int = 0) -> Summary:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    runs = runs or RunProvider("arm-admittance")
+    runs = runs or RunSource("arm-admittance")
     if claims_trials <= 0:
         runs.progress.total = N_BASE
     rdir = out / "runs"
@@ -927,4 +929,4 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
     )
     doc.write(out)
     assert all(p.exists() for p in figs.values())
-    return Summary(PAPER, claims, out, claims_trials)
+    return Summary(paper=PAPER, claims=claims, out_dir=out, claims_trials=claims_trials)

@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
@@ -42,7 +43,7 @@ class Run(Protocol):
     values: Mapping[str, Any]
 
 
-Runs = Mapping[str, Run]
+RunMap = Mapping[str, Run]  # the runs a check reads, by name
 
 
 @dataclass(frozen=True)
@@ -123,7 +124,7 @@ def is_true(words: str = "") -> Rule:
 
 
 # ----------------------------------------------------------------------------- claims
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Claim:
     """One claim of a paper as decided: the row of a report's claims table.
 
@@ -157,7 +158,7 @@ class Claim:
         return bool(self.holds) and self.fraction is not None and self.fraction < FLAG_BELOW
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Check:
     """A claim as a rule on a measurement that can fail (see the module docstring).
 
@@ -168,13 +169,13 @@ class Check:
 
     claim: str
     source: str
-    measure: Callable[[Runs], float]
+    measure: Callable[[RunMap], float]
     rule: Rule
     needs: tuple[str, ...]
     unit: str = ""
     published: float | str = ""
-    note: Callable[[Runs, float], str] | str = ""
-    breaks: Callable[[Runs], Runs] | None = None
+    note: Callable[[RunMap, float], str] | str = ""
+    breaks: Callable[[RunMap], RunMap] | None = None
     spread: bool = False
 
     def __post_init__(self) -> None:
@@ -184,28 +185,28 @@ class Check:
                 "so that the suite can show its rule can fail"
             )
 
-    def value(self, runs: Runs) -> float:
+    def value(self, runs: RunMap) -> float:
         missing = [k for k in self.needs if k not in runs]
         if missing:
             raise KeyError(f"claim {self.claim!r} needs runs {missing}")
         return float(self.measure({k: runs[k] for k in self.needs}))
 
-    def decide(self, runs: Runs) -> Claim:
+    def decide(self, runs: RunMap) -> Claim:
         x = self.value(runs)
         note = self.note(runs, x) if callable(self.note) else self.note
         published = self.published if self.published != "" else self.rule.text()
         return Claim(
-            self.claim,
-            self.source,
-            x,
-            published,
-            self.rule.holds(x),
-            self.unit,
-            note,
-            self.rule.text(),
+            claim=self.claim,
+            source=self.source,
+            ours=x,
+            published=published,
+            holds=self.rule.holds(x),
+            unit=self.unit,
+            note=note,
+            rule=self.rule.text(),
         )
 
-    def over(self, trials: list[Runs]) -> tuple[int, int]:
+    def over(self, trials: list[RunMap]) -> tuple[int, int]:
         """(holding, total) over trials; a trial whose measure fails counts as not holding."""
         ok = 0
         for runs in trials:
@@ -214,6 +215,39 @@ class Check:
             except (ValueError, IndexError, KeyError, ZeroDivisionError):
                 pass
         return ok, len(trials)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Summary:
+    """A paper's reproduction as decided: its claims, where its report is, and the N of
+    its claims distribution (0: decided at the paper's setting only)."""
+
+    paper: str
+    claims: list[Claim] = field(default_factory=list)
+    out_dir: Path | None = None
+    claims_trials: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return all(c.holds is not False for c in self.claims)
+
+    @property
+    def text(self) -> str:
+        n_yes = sum(c.holds is True for c in self.claims)
+        n_no = sum(c.holds is False for c in self.claims)
+        lines = [f"{self.paper}: {n_yes} claims reproduced, {n_no} not, report in {self.out_dir}"]
+        for c in self.claims:
+            mark = {True: "yes", False: "NO ", None: "n/a"}[c.holds]
+            frac = f"; holds in {c.fraction:.0%} of {c.trials} trials" if c.trials else ""
+            flag = " FLAGGED (under half)" if c.flagged else ""
+            lines.append(
+                f"  [{mark}] {c.claim} ({c.source}): ours {_fmt(c.ours)} {c.unit}{frac}{flag}"
+            )
+        return "\n".join(lines)
+
+
+def _fmt(v: float | str) -> str:
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
 
 
 def with_fraction(claim: Claim, holding: int, total: int) -> Claim:
@@ -225,7 +259,7 @@ def with_fraction(claim: Claim, holding: int, total: int) -> Claim:
     )
 
 
-def mutation_flips(check: Check, runs: Runs) -> tuple[bool, bool]:
+def mutation_flips(check: Check, runs: RunMap) -> tuple[bool, bool]:
     """(verdict on ``runs``, verdict on ``check.breaks(runs)``): a sound check gives
     (True, False) on runs where it holds."""
     return check.rule.holds(check.value(runs)), check.rule.holds(check.value(check.breaks(runs)))

@@ -31,7 +31,8 @@ from fixedtime.report.claims import (  # noqa: E402
     ABOUT,
     Check,
     Run,
-    Runs,
+    RunMap,
+    Summary,  # noqa: E402
     TrialRun,
     about,
     at_least,
@@ -40,8 +41,7 @@ from fixedtime.report.claims import (  # noqa: E402
     perturb,
 )
 from fixedtime.report.document import INDEX_NAV, Document  # noqa: E402
-from fixedtime.report.reproduce import Summary  # noqa: E402
-from fixedtime.report.runs import Runs as RunProvider  # noqa: E402
+from fixedtime.report.runs import RunSource  # noqa: E402
 from fixedtime.report.spread import RunSpec, decide_over  # noqa: E402
 
 PAPER = "spacecraft-formation-se3-fuzzy"
@@ -160,10 +160,12 @@ def _angular(da_values: np.ndarray) -> np.ndarray:
     return mask
 
 
-def add_after(var: str, t0: float, value: float, angular: bool = True) -> Callable[[Runs], Runs]:
+def add_after(
+    var: str, t0: float, value: float, angular: bool = True
+) -> Callable[[RunMap], RunMap]:
     """Add ``value`` to the angular (or linear) components of ``var`` from ``t0`` on."""
 
-    def f(r: Runs) -> Runs:
+    def f(r: RunMap) -> RunMap:
         def g(v: np.ndarray, t: np.ndarray) -> np.ndarray:
             m = _angular(v) if angular else ~_angular(v)
             return v + value * m * (t >= t0)
@@ -173,12 +175,12 @@ def add_after(var: str, t0: float, value: float, angular: bool = True) -> Callab
     return f
 
 
-def scale_var(var: str, factor: float) -> Callable[[Runs], Runs]:
+def scale_var(var: str, factor: float) -> Callable[[RunMap], RunMap]:
     return lambda r: {**r, "figs": _with(r["figs"], var, lambda v, t: v * factor)}
 
 
-def scale_follower(var: str, follower: int, factor: float) -> Callable[[Runs], Runs]:
-    def f(r: Runs) -> Runs:
+def scale_follower(var: str, follower: int, factor: float) -> Callable[[RunMap], RunMap]:
+    def f(r: RunMap) -> RunMap:
         da = r["figs"].dataset[var]
         k = da.dims.index("follower")
 
@@ -202,24 +204,24 @@ def checks() -> list[Check]:
     src = "Sec. 4, Figs. 3-4"
     need = ("figs",)
 
-    def att_time(r: Runs) -> float:
+    def att_time(r: RunMap) -> float:
         return float(reached(r["figs"], attitude_deg(r["figs"]), ATT_TOL).max())
 
-    def rate_time(r: Runs) -> float:
+    def rate_time(r: RunMap) -> float:
         return float(reached(r["figs"], rate_deg(r["figs"]), RATE_TOL).max())
 
-    def pos_time(r: Runs) -> float:
+    def pos_time(r: RunMap) -> float:
         return float(reached(r["figs"], position_m(r["figs"]), POS_BAND).max())
 
-    def s4_ratio(r: Runs) -> float:
+    def s4_ratio(r: RunMap) -> float:
         pos = steady_max(r["figs"], position_m(r["figs"]))
         return float(pos[3] / pos[:3].max())
 
-    def s4_initial(r: Runs) -> float:
+    def s4_initial(r: RunMap) -> float:
         e0 = initial_offset_error(r["figs"])
         return float(e0[3] / e0[:3].max())
 
-    def s4_moved(r: Runs) -> Runs:
+    def s4_moved(r: RunMap) -> RunMap:
         """S4 started at its desired offset R_4f (zero initial error)."""
         off = np.asarray(tetrahedron_offsets(r["figs"].values.get("apex_height", "printed")))
 
@@ -235,152 +237,158 @@ def checks() -> list[Check]:
 
     return [
         Check(
-            f"Attitude errors fall below {ATT_TOL:g} deg within {ATT_BY:g} s",
-            src,
-            att_time,
-            at_most(ATT_BY, f"the last time max_k abs(Phi_i^k) > {ATT_TOL:g} deg, all followers"),
-            need,
-            "s",
-            ATT_BY,
-            lambda r, x: (
+            claim=f"Attitude errors fall below {ATT_TOL:g} deg within {ATT_BY:g} s",
+            source=src,
+            measure=att_time,
+            rule=at_most(
+                ATT_BY, f"the last time max_k abs(Phi_i^k) > {ATT_TOL:g} deg, all followers"
+            ),
+            needs=need,
+            unit="s",
+            published=ATT_BY,
+            note=lambda r, x: (
                 "time actually reached: "
                 + _per(reached(r["figs"], attitude_deg(r["figs"]), ATT_TOL), ".1f")
                 + f" s; {LABEL}"
             ),
-            add_after("eta", ATT_BY, 1e-3),
+            breaks=add_after("eta", ATT_BY, 1e-3),
             spread=True,
         ),
         Check(
-            f"Angular velocity errors fall below {RATE_TOL:g} deg/s within {ATT_BY:g} s",
-            src,
-            rate_time,
-            at_most(ATT_BY, f"the last time max_k abs(omega_tilde^k) > {RATE_TOL:g} deg/s"),
-            need,
-            "s",
-            ATT_BY,
-            lambda r, x: (
+            claim=f"Angular velocity errors fall below {RATE_TOL:g} deg/s within {ATT_BY:g} s",
+            source=src,
+            measure=rate_time,
+            rule=at_most(ATT_BY, f"the last time max_k abs(omega_tilde^k) > {RATE_TOL:g} deg/s"),
+            needs=need,
+            unit="s",
+            published=ATT_BY,
+            note=lambda r, x: (
                 "time actually reached: "
                 + _per(reached(r["figs"], rate_deg(r["figs"]), RATE_TOL), ".1f")
                 + " s"
             ),
-            add_after("V_rel", ATT_BY, 1e-4),
+            breaks=add_after("V_rel", ATT_BY, 1e-4),
             spread=True,
         ),
         Check(
-            f"Attitude errors bounded by {ATT_TOL:g} deg (steady state)",
-            src,
-            lambda r: float(steady_max(r["figs"], attitude_deg(r["figs"])).max()),
-            at_most(ATT_TOL, f"max over the last {STEADY:g} s, all followers"),
-            need,
-            "deg",
-            ATT_TOL,
-            lambda r, x: _per(steady_max(r["figs"], attitude_deg(r["figs"]))) + " deg",
-            scale_var("eta", 10.0),
+            claim=f"Attitude errors bounded by {ATT_TOL:g} deg (steady state)",
+            source=src,
+            measure=lambda r: float(steady_max(r["figs"], attitude_deg(r["figs"])).max()),
+            rule=at_most(ATT_TOL, f"max over the last {STEADY:g} s, all followers"),
+            needs=need,
+            unit="deg",
+            published=ATT_TOL,
+            note=lambda r, x: _per(steady_max(r["figs"], attitude_deg(r["figs"]))) + " deg",
+            breaks=scale_var("eta", 10.0),
             spread=True,
         ),
         Check(
-            f"Angular velocity errors bounded by {RATE_TOL:g} deg/s (steady state)",
-            src,
-            lambda r: float(steady_max(r["figs"], rate_deg(r["figs"])).max()),
-            at_most(RATE_TOL, f"max over the last {STEADY:g} s, all followers"),
-            need,
-            "deg/s",
-            RATE_TOL,
-            lambda r, x: _per(steady_max(r["figs"], rate_deg(r["figs"]))) + " deg/s",
-            scale_var("V_rel", 10.0),
+            claim=f"Angular velocity errors bounded by {RATE_TOL:g} deg/s (steady state)",
+            source=src,
+            measure=lambda r: float(steady_max(r["figs"], rate_deg(r["figs"])).max()),
+            rule=at_most(RATE_TOL, f"max over the last {STEADY:g} s, all followers"),
+            needs=need,
+            unit="deg/s",
+            published=RATE_TOL,
+            note=lambda r, x: _per(steady_max(r["figs"], rate_deg(r["figs"]))) + " deg/s",
+            breaks=scale_var("V_rel", 10.0),
             spread=True,
         ),
         Check(
-            f"Position errors converge within {POS_BY:g} s",
-            "Sec. 4, Figs. 5-6",
-            pos_time,
-            at_most(
+            claim=f"Position errors converge within {POS_BY:g} s",
+            source="Sec. 4, Figs. 5-6",
+            measure=pos_time,
+            rule=at_most(
                 POS_BY * (1 + ABOUT),
                 f"within about {POS_BY:g} s: max_k abs(phi^k) <= {POS_BAND * 1e3:g} mm for good "
                 f"by {POS_BY:g} s + {ABOUT:.0%}",
             ),
-            need,
-            "s",
-            POS_BY,
-            lambda r, x: (
+            needs=need,
+            unit="s",
+            published=POS_BY,
+            note=lambda r, x: (
                 "per follower: "
                 + _per(reached(r["figs"], position_m(r["figs"]), POS_BAND), ".1f")
                 + " s; steady max abs(phi) "
                 + _per(1e3 * steady_max(r["figs"], position_m(r["figs"])), ".3g")
                 + " mm"
             ),
-            add_after("eta", POS_BY * (1 + ABOUT) + 5.0, 1e-2, angular=False),
+            breaks=add_after("eta", POS_BY * (1 + ABOUT) + 5.0, 1e-2, angular=False),
             spread=True,
         ),
         Check(
-            f"The position transient lasts about {POS_BY:g} s",
-            "Sec. 4, Figs. 5-6",
-            pos_time,
-            about(POS_BY, words=f"'transient behavior within 85 s' read two-sided, +-{ABOUT:.0%}"),
-            need,
-            "s",
-            POS_BY,
-            "the same measure as above, read as the transient's length",
-            add_after("eta", POS_BY * (1 + ABOUT) + 5.0, 1e-2, angular=False),
+            claim=f"The position transient lasts about {POS_BY:g} s",
+            source="Sec. 4, Figs. 5-6",
+            measure=pos_time,
+            rule=about(
+                POS_BY, words=f"'transient behavior within 85 s' read two-sided, +-{ABOUT:.0%}"
+            ),
+            needs=need,
+            unit="s",
+            published=POS_BY,
+            note="the same measure as above, read as the transient's length",
+            breaks=add_after("eta", POS_BY * (1 + ABOUT) + 5.0, 1e-2, angular=False),
             spread=True,
         ),
         Check(
-            "S4 is the least accurate in position (steady state)",
-            "Sec. 4, Fig. 5",
-            s4_ratio,
-            at_least(1.0, "S4's max abs(phi) over the last 30 s above every other's", strict=True),
-            need,
-            "x",
-            "S4 poor",
-            lambda r, x: (
+            claim="S4 is the least accurate in position (steady state)",
+            source="Sec. 4, Fig. 5",
+            measure=s4_ratio,
+            rule=at_least(
+                1.0, "S4's max abs(phi) over the last 30 s above every other's", strict=True
+            ),
+            needs=need,
+            unit="x",
+            published="S4 poor",
+            note=lambda r, x: (
                 "steady max abs(phi): "
                 + _per(1e3 * steady_max(r["figs"], position_m(r["figs"])), ".3g")
                 + " mm"
             ),
-            scale_follower("eta", 4, 0.01),
+            breaks=scale_follower("eta", 4, 0.01),
             spread=True,
         ),
         Check(
-            "S4's initial translational error is the largest (the text's explanation)",
-            "Sec. 4",
-            s4_initial,
-            at_least(1.0, "norm(R_4(0) - R_4f) above every other's", strict=True),
-            need,
-            "x",
-            "S4 largest",
-            lambda r, x: (
+            claim="S4's initial translational error is the largest (the text's explanation)",
+            source="Sec. 4",
+            measure=s4_initial,
+            rule=at_least(1.0, "norm(R_4(0) - R_4f) above every other's", strict=True),
+            needs=need,
+            unit="x",
+            published="S4 largest",
+            note=lambda r, x: (
                 "norm(R_i(0) - R_if): " + _per(initial_offset_error(r["figs"]), ".3g") + " m"
             ),
-            s4_moved,
+            breaks=s4_moved,
         ),
         Check(
-            f"Control forces within {FORCE_MAX:g} N",
-            "Sec. 4 (saturation)",
-            lambda r: input_peaks(r["figs"])[1],
-            at_most(FORCE_MAX * (1 + SLACK), "max norm(u_i), applied, all followers"),
-            need,
-            "N",
-            FORCE_MAX,
-            lambda r, x: (
+            claim=f"Control forces within {FORCE_MAX:g} N",
+            source="Sec. 4 (saturation)",
+            measure=lambda r: input_peaks(r["figs"])[1],
+            rule=at_most(FORCE_MAX * (1 + SLACK), "max norm(u_i), applied, all followers"),
+            needs=need,
+            unit="N",
+            published=FORCE_MAX,
+            note=lambda r, x: (
                 "the saturation guarantees it; commanded peak "
                 f"{float(np.linalg.norm(_fc(r['figs'], 'force_cmd'), axis=-1).max()):.4g} N"
             ),
-            scale_var("force", 2.0),
+            breaks=scale_var("force", 2.0),
             spread=True,
         ),
         Check(
-            f"Control torques within {TORQUE_MAX:g} N m",
-            "Sec. 4 (saturation)",
-            lambda r: input_peaks(r["figs"])[0],
-            at_most(TORQUE_MAX * (1 + SLACK), "max norm(tau_i), applied, all followers"),
-            need,
-            "N m",
-            TORQUE_MAX,
-            lambda r, x: (
+            claim=f"Control torques within {TORQUE_MAX:g} N m",
+            source="Sec. 4 (saturation)",
+            measure=lambda r: input_peaks(r["figs"])[0],
+            rule=at_most(TORQUE_MAX * (1 + SLACK), "max norm(tau_i), applied, all followers"),
+            needs=need,
+            unit="N m",
+            published=TORQUE_MAX,
+            note=lambda r, x: (
                 "commanded peak "
                 f"{float(np.linalg.norm(_fc(r['figs'], 'torque_cmd'), axis=-1).max()):.4g} N m"
             ),
-            scale_var("torque", 2.0),
+            breaks=scale_var("torque", 2.0),
             spread=True,
         ),
     ]
@@ -669,17 +677,17 @@ def figure_ablation(run: Run, path: Path) -> Path:
 
 
 # ----------------------------------------------------------------------------- reproduce
-def gather(runs: RunProvider, rdir: Path) -> dict[str, Any]:
+def gather(runs: RunSource, rdir: Path) -> dict[str, Any]:
     return {
         name: runs.run(spec.scenario, spec.controller, dict(spec.overrides), rdir / sub)
         for name, (spec, sub) in RUNS.items()
     }
 
 
-def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int = 0) -> Summary:
+def reproduce(out_dir: Path, runs: RunSource | None = None, claims_trials: int = 0) -> Summary:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    runs = runs or RunProvider("formation")
+    runs = runs or RunSource("formation")
     if claims_trials <= 0:
         runs.progress.total = N_BASE
     rdir = out / "runs"
@@ -810,4 +818,4 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
     )
     doc.table(tables["montecarlo"])
     doc.write(out)
-    return Summary(PAPER, claims, out, claims_trials)
+    return Summary(paper=PAPER, claims=claims, out_dir=out, claims_trials=claims_trials)

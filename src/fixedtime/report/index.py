@@ -14,8 +14,8 @@ from typing import Any
 
 import pandas as pd
 
+from fixedtime.report.claims import Summary
 from fixedtime.report.document import Document, png_size, thumb_size
-from fixedtime.report.reproduce import Summary
 
 SUMMARY = "summary.json"
 QUICK_POINTS = 7  # x0 per bound check in the index (every two decades of 1e-6..1e6)

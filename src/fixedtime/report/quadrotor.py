@@ -32,7 +32,8 @@ from fixedtime.analysis.metrics import (  # noqa: E402
 from fixedtime.report.claims import (  # noqa: E402
     Check,
     Run,
-    Runs,
+    RunMap,
+    Summary,  # noqa: E402
     TrialRun,
     about,
     at_least,
@@ -41,8 +42,7 @@ from fixedtime.report.claims import (  # noqa: E402
     perturb,
 )
 from fixedtime.report.document import INDEX_NAV, Document  # noqa: E402
-from fixedtime.report.reproduce import Summary  # noqa: E402
-from fixedtime.report.runs import Runs as RunProvider  # noqa: E402
+from fixedtime.report.runs import RunSource  # noqa: E402
 from fixedtime.report.spread import RunSpec, decide_over  # noqa: E402
 from fixedtime.runner import RunResult  # noqa: E402
 from fixedtime.scenarios.quadrotor import (  # noqa: E402
@@ -377,11 +377,11 @@ def tracking_checks(name: str, fixed_point: bool, r: Readings = READ) -> list[Ch
     n = lambda c: f"{tag}/{c}"  # noqa: E731
     F, N = n("ftdob-nftbs"), n("nftbs")
 
-    def p3(runs: Runs, c: str) -> float:
+    def p3(runs: RunMap, c: str) -> float:
         x = runs[n(c)]
         return _ms_p(x, _tf(x), _t_end(x))
 
-    def p2(runs: Runs, c: str) -> float:
+    def p2(runs: RunMap, c: str) -> float:
         x = runs[n(c)]
         return _ms_p(x, 5.0, _tf(x))
 
@@ -390,35 +390,35 @@ def tracking_checks(name: str, fixed_point: bool, r: Readings = READ) -> list[Ch
         others = (*base, "nftbs")
         vs = f" (vs {which} baselines)"
 
-        def best(runs: Runs, others=others) -> float:
+        def best(runs: RunMap, others=others) -> float:
             return p3(runs, "ftdob-nftbs") / min(p3(runs, c) for c in others)
 
-        def worse_ftdob(runs: Runs) -> Runs:  # FTDOB no better than NFTBS after the failure
+        def worse_ftdob(runs: RunMap) -> RunMap:  # FTDOB no better than NFTBS after the failure
             x = runs[F]
             return {**runs, F: _copy_e(x, runs[N], _after(x, _tf(x)))}
 
         checks.append(
             Check(
-                f"{name}: FTDOB-NFTBS has the smallest position error after the failure{vs}",
-                src,
-                best,
-                at_most(1.0, "smallest: FTDOB / best other < 1", strict=True),
-                tuple(n(c) for c in (*others, "ftdob-nftbs")),
-                "x (FTDOB / best other, e_p3)",
-                min(pub["e_p3_avg [m^2]"][4] / x for x in pub["e_p3_avg [m^2]"][:4]),
-                lambda runs, x, o=others: (
+                claim=f"{name}: FTDOB-NFTBS has the smallest position error after the failure{vs}",
+                source=src,
+                measure=best,
+                rule=at_most(1.0, "smallest: FTDOB / best other < 1", strict=True),
+                needs=tuple(n(c) for c in (*others, "ftdob-nftbs")),
+                unit="x (FTDOB / best other, e_p3)",
+                published=min(pub["e_p3_avg [m^2]"][4] / x for x in pub["e_p3_avg [m^2]"][:4]),
+                note=lambda runs, x, o=others: (
                     "e_p3_avg over 10-20 s: "
                     + _fmt_map({c: p3(runs, c) for c in (*o, "ftdob-nftbs")}, " m^2")
                 ),
-                worse_ftdob,
+                breaks=worse_ftdob,
                 spread=True,
             )
         )
 
-        def before(runs: Runs, base=base) -> float:
+        def before(runs: RunMap, base=base) -> float:
             return max(p2(runs, c) for c in NFTBS2) / min(p2(runs, c) for c in base)
 
-        def nftbs_as_baseline(runs: Runs, base=base) -> Runs:  # NFTBS as good as the best
+        def nftbs_as_baseline(runs: RunMap, base=base) -> RunMap:  # NFTBS as good as the best
             b = min(base, key=lambda k: p2(runs, k))
             x = runs[N]
             return {**runs, N: _copy_e(x, runs[n(b)], np.ones(x.dataset.time.size, bool))}
@@ -426,28 +426,28 @@ def tracking_checks(name: str, fixed_point: bool, r: Readings = READ) -> list[Ch
         pub_before = max(pub["e_p2_avg [m^2]"][3:]) / min(pub["e_p2_avg [m^2]"][:3])
         checks.append(
             Check(
-                f"{name}: before the failure NFTBS and FTDOB-NFTBS beat the baselines{vs}",
-                src,
-                before,
-                at_most(r.significant, f"significantly smaller: at most {r.significant:g} x"),
-                tuple(n(c) for c in (*base, *NFTBS2)),
-                "x (worst NFTBS / best baseline, e_p2)",
-                pub_before,
-                lambda runs, x, b=base: (
+                claim=f"{name}: before the failure NFTBS and FTDOB-NFTBS beat the baselines{vs}",
+                source=src,
+                measure=before,
+                rule=at_most(r.significant, f"significantly smaller: at most {r.significant:g} x"),
+                needs=tuple(n(c) for c in (*base, *NFTBS2)),
+                unit="x (worst NFTBS / best baseline, e_p2)",
+                published=pub_before,
+                note=lambda runs, x, b=base: (
                     "e_p2_avg over 5-10 s: "
                     + _fmt_map({c: p2(runs, c) for c in (*b, *NFTBS2)}, " m^2")
                 ),
-                nftbs_as_baseline,
+                breaks=nftbs_as_baseline,
                 spread=True,
             )
         )
 
-        def z_of(runs: Runs, base=base) -> dict[str, float]:
+        def z_of(runs: RunMap, base=base) -> dict[str, float]:
             return {c: _z_peak(runs[n(c)], r.z_skip) for c in base}
 
         if fixed_point:
 
-            def z_measure(runs: Runs, z_of=z_of) -> float:  # the baseline farthest from 1 m
+            def z_measure(runs: RunMap, z_of=z_of) -> float:  # the baseline farthest from 1 m
                 z = np.array(list(z_of(runs).values()))
                 return float(z[np.argmax(np.abs(np.log(z)))]) if np.all(z > 0) else np.nan
 
@@ -456,13 +456,13 @@ def tracking_checks(name: str, fixed_point: bool, r: Readings = READ) -> list[Ch
             z_what = "m (the baseline's max |e_z| farthest from 1 m)"
         else:
 
-            def z_measure(runs: Runs, z_of=z_of) -> float:
+            def z_measure(runs: RunMap, z_of=z_of) -> float:
                 return min(z_of(runs).values())
 
             z_rule = at_least(1.0, "exceeding 1 m (each baseline)", strict=True)
             z_pub, z_factor, z_what = "exceeding 1 m", 0.5, "m (smallest max |e_z|)"
 
-        def better_altitude(runs: Runs, base=base, k=z_factor) -> Runs:
+        def better_altitude(runs: RunMap, base=base, k=z_factor) -> RunMap:
             out = dict(runs)
             for c in base:
                 x = runs[n(c)]
@@ -471,29 +471,29 @@ def tracking_checks(name: str, fixed_point: bool, r: Readings = READ) -> list[Ch
 
         checks.append(
             Check(
-                f"{name}: after the failure PID, FTPD and BC err along z by "
+                claim=f"{name}: after the failure PID, FTPD and BC err along z by "
                 + ("around 1 m" if fixed_point else "more than 1 m")
                 + vs,
-                src,
-                z_measure,
-                z_rule,
-                tuple(n(c) for c in base),
-                z_what,
-                z_pub,
-                lambda runs, x, z_of=z_of: (
+                source=src,
+                measure=z_measure,
+                rule=z_rule,
+                needs=tuple(n(c) for c in base),
+                unit=z_what,
+                published=z_pub,
+                note=lambda runs, x, z_of=z_of: (
                     "max |e_z| after the failure"
                     + (f" (leaving out {r.z_skip:g} s after each step)" if fixed_point else "")
                     + ": "
                     + _fmt_map(z_of(runs), " m")
                 ),
-                better_altitude,
+                breaks=better_altitude,
                 spread=True,
             )
         )
         if not fixed_point:
             five = (*base, *NFTBS2)
 
-            def growth(runs: Runs, five=five) -> dict[str, float]:
+            def growth(runs: RunMap, five=five) -> dict[str, float]:
                 out = {}
                 for c in five:
                     x = runs[n(c)]
@@ -501,7 +501,7 @@ def tracking_checks(name: str, fixed_point: bool, r: Readings = READ) -> list[Ch
                     out[c] = math.sqrt(_ms_psi(x, _tf(x), _t_end(x)) / a) if a > 0 else np.nan
                 return out
 
-            def yaw_grows(runs: Runs) -> Runs:  # FTDOB-NFTBS's yaw error triples
+            def yaw_grows(runs: RunMap) -> RunMap:  # FTDOB-NFTBS's yaw error triples
                 x = runs[F]
                 return {**runs, F: _scale_e(x, _after(x, _tf(x)), 3, 3.0 * r.yaw_growth)}
 
@@ -511,33 +511,34 @@ def tracking_checks(name: str, fixed_point: bool, r: Readings = READ) -> list[Ch
             ]
             checks.append(
                 Check(
-                    f"{name}: the yaw errors remain relatively unchanged after the failure{vs}",
-                    src,
-                    lambda runs, growth=growth: max(growth(runs).values()),
-                    at_most(
+                    claim=f"{name}: the yaw errors remain relatively unchanged "
+                    f"after the failure{vs}",
+                    source=src,
+                    measure=lambda runs, growth=growth: max(growth(runs).values()),
+                    rule=at_most(
                         r.yaw_growth,
                         f"relatively unchanged: no RMS yaw error grows over {r.yaw_growth:g} x",
                     ),
-                    tuple(n(c) for c in five),
-                    "x (largest RMS e_psi after / before)",
-                    max(pg),
-                    lambda runs, x, growth=growth, pg=pg: (
+                    needs=tuple(n(c) for c in five),
+                    unit="x (largest RMS e_psi after / before)",
+                    published=max(pg),
+                    note=lambda runs, x, growth=growth, pg=pg: (
                         "sqrt(e_psi3/e_psi2): "
                         + _fmt_map(growth(runs))
                         + f"; the paper's Table 3: {', '.join(f'{v:.2g}' for v in pg)} (its yaw "
                         "errors fall or stay: 'unchanged' read as 'not grown')"
                     ),
-                    yaw_grows,
+                    breaks=yaw_grows,
                     spread=True,
                 )
             )
 
     # the method's own claims
-    def ratio(runs: Runs) -> float:
+    def ratio(runs: RunMap) -> float:
         q = p3(runs, "ftdob-nftbs") / p3(runs, "nftbs")
         return q if fixed_point else math.sqrt(q)
 
-    def no_better(runs: Runs) -> Runs:
+    def no_better(runs: RunMap) -> RunMap:
         x = runs[F]
         return {**runs, F: _copy_e(x, runs[N], _after(x, _tf(x)))}
 
@@ -558,23 +559,23 @@ def tracking_checks(name: str, fixed_point: bool, r: Readings = READ) -> list[Ch
         word, pub_ratio = "nearly one tenth", math.sqrt(pub_ms)
     checks.append(
         Check(
-            f"{name}: FTDOB-NFTBS position error after the failure is {word} of NFTBS's",
-            src,
-            ratio,
-            rule,
-            (F, N),
-            "x (FTDOB / NFTBS)",
-            pub_ratio,
-            lambda runs, x: (
+            claim=f"{name}: FTDOB-NFTBS position error after the failure is {word} of NFTBS's",
+            source=src,
+            measure=ratio,
+            rule=rule,
+            needs=(F, N),
+            unit="x (FTDOB / NFTBS)",
+            published=pub_ratio,
+            note=lambda runs, x: (
                 note
                 + f"; e_p3 FTDOB {p3(runs, 'ftdob-nftbs'):.3g}, NFTBS {p3(runs, 'nftbs'):.3g} m^2"
             ),
-            no_better,
+            breaks=no_better,
             spread=True,
         )
     )
 
-    def settle(runs: Runs) -> dict[str, list[float]]:
+    def settle(runs: RunMap) -> dict[str, list[float]]:
         out = {}
         for c in NFTBS2:
             x = runs[n(c)]
@@ -582,7 +583,7 @@ def tracking_checks(name: str, fixed_point: bool, r: Readings = READ) -> list[Ch
             out[c] = [_settle_p(x, a, b, r.settle_band) for a, b in segs]
         return out
 
-    def late(runs: Runs) -> Runs:  # an error 3 bands wide held for 3 s after each step
+    def late(runs: RunMap) -> RunMap:  # an error 3 bands wide held for 3 s after each step
         out = dict(runs)
         for c in NFTBS2:
             x = runs[n(c)]
@@ -595,15 +596,17 @@ def tracking_checks(name: str, fixed_point: bool, r: Readings = READ) -> list[Ch
 
     checks.append(
         Check(
-            f"{name}: NFTBS and FTDOB-NFTBS errors converge to very small regions within 2 s"
+            claim=f"{name}: NFTBS and FTDOB-NFTBS errors converge to very small regions within 2 s"
             + (" of every reference step" if fixed_point else ""),
-            f"Sec. 4.3, {fig}",
-            lambda runs: float(np.max([v for vs in settle(runs).values() for v in vs])),
-            at_most(r.settle_within, f"|e_p| within {r.settle_band:g} m ('very small') by 2 s"),
-            (F, N),
-            "s (slowest settling)",
-            r.settle_within,
-            lambda runs, x: (
+            source=f"Sec. 4.3, {fig}",
+            measure=lambda runs: float(np.max([v for vs in settle(runs).values() for v in vs])),
+            rule=at_most(
+                r.settle_within, f"|e_p| within {r.settle_band:g} m ('very small') by 2 s"
+            ),
+            needs=(F, N),
+            unit="s (slowest settling)",
+            published=r.settle_within,
+            note=lambda runs, x: (
                 f"|e_p| into {r.settle_band:g} m, from "
                 + ("each step until the next" if fixed_point else "t = 0 until the failure")
                 + ": "
@@ -613,30 +616,30 @@ def tracking_checks(name: str, fixed_point: bool, r: Readings = READ) -> list[Ch
                 )
                 + " s (nan: never inside)"
             ),
-            late,
+            breaks=late,
             spread=True,
         )
     )
 
-    def slow_observer(runs: Runs) -> Runs:
+    def slow_observer(runs: RunMap) -> RunMap:
         return {**runs, F: _delay(runs[F], "d_hat_eta", 2 * r.ftdo_within)}
 
     checks.append(
         Check(
-            f"Case {2 if fixed_point else 1}: the FTDO quickly tracks the total disturbance "
+            claim=f"Case {2 if fixed_point else 1}: the FTDO quickly tracks the total disturbance "
             "incl. the failure",
-            f"Sec. 4.3, {'Fig. 10' if fixed_point else 'Fig. 7'}",
-            lambda runs: _ftdo_recovery(runs[F], r.ftdo_band),
-            at_most(
+            source=f"Sec. 4.3, {'Fig. 10' if fixed_point else 'Fig. 7'}",
+            measure=lambda runs: _ftdo_recovery(runs[F], r.ftdo_band),
+            rule=at_most(
                 r.ftdo_within,
                 f"quickly: |z_eta3 - Delta_eta| < {r.ftdo_band:g} m/s^2 "
                 f"from at most {r.ftdo_within:g} s after the failure",
             ),
-            (F,),
-            "s (recovery after the failure)",
-            "quickly and effectively",
-            lambda runs, x: _ftdo_note(runs[F], r),
-            slow_observer,
+            needs=(F,),
+            unit="s (recovery after the failure)",
+            published="quickly and effectively",
+            note=lambda runs, x: _ftdo_note(runs[F], r),
+            breaks=slow_observer,
             spread=True,
         )
     )
@@ -664,19 +667,19 @@ def _ftdo_note(run: Run, r: Readings) -> str:
 
 
 def table1_checks(r: Readings = READ) -> list[Check]:
-    def ep(runs: Runs) -> np.ndarray:
+    def ep(runs: RunMap) -> np.ndarray:
         x = runs["table1"]
         return np.atleast_1d(
             windowed_mean_square(_pos(x), t_start=5.0, t_end=10.0, sum_components=True).values
         )
 
-    def eps(runs: Runs) -> np.ndarray:
+    def eps(runs: RunMap) -> np.ndarray:
         y = runs["table1"].dataset["e"].isel(e_component=3)
         return np.atleast_1d(windowed_mean_square(y, t_start=5.0, t_end=10.0).values) * (
             RAD2_TO_DEG2
         )
 
-    def case4_as(runs: Runs, comps: slice | int, factor: float) -> Runs:
+    def case4_as(runs: RunMap, comps: slice | int, factor: float) -> RunMap:
         x = runs["table1"]
         e = np.array(x.dataset["e"].values)  # (trial, time, 4)
         e[3, :, comps] = factor * e[2, :, comps]
@@ -686,32 +689,32 @@ def table1_checks(r: Readings = READ) -> list[Check]:
     pub_y = TABLE1_PUBLISHED["e_psi1_avg [deg^2]"]
     return [
         Check(
-            "Increasing xi_eta1 reduces the position error (cases 1 to 4)",
-            "Sec. 4.1, Table 1",
-            lambda runs: float(np.max(ep(runs)[1:] / ep(runs)[:-1])),
-            at_most(1.0, "each case below the one before", strict=True),
-            ("table1",),
-            "x (largest case k+1 / case k)",
-            max(b / a for a, b in zip(pub_p, pub_p[1:], strict=False)),
-            lambda runs, x: (
+            claim="Increasing xi_eta1 reduces the position error (cases 1 to 4)",
+            source="Sec. 4.1, Table 1",
+            measure=lambda runs: float(np.max(ep(runs)[1:] / ep(runs)[:-1])),
+            rule=at_most(1.0, "each case below the one before", strict=True),
+            needs=("table1",),
+            unit="x (largest case k+1 / case k)",
+            published=max(b / a for a, b in zip(pub_p, pub_p[1:], strict=False)),
+            note=lambda runs, x: (
                 "e_p1_avg, cases 1-4: "
                 + ", ".join(f"{v:.3g}" for v in ep(runs))
                 + " m^2 (published 120.41, 8.28, 7.40, 5.78 x1e-5); "
                 + _WHY
             ),
-            lambda runs: case4_as(runs, slice(0, 3), 1.5),
+            breaks=lambda runs: case4_as(runs, slice(0, 3), 1.5),
         ),
         Check(
-            "Too large xi_eta1 (case 4) substantially increases the yaw error",
-            "Sec. 4.1, Table 1",
-            lambda runs: float(eps(runs)[3] / eps(runs)[:3].max()),
-            at_least(r.table1_yaw, f"substantially: at least {r.table1_yaw:g} x"),
-            ("table1",),
-            "x (case 4 / max of cases 1-3)",
-            pub_y[3] / max(pub_y[:3]),
-            "our yaw loop sees no input oscillation from xi_eta1 (Fig. 4): the paper's "
+            claim="Too large xi_eta1 (case 4) substantially increases the yaw error",
+            source="Sec. 4.1, Table 1",
+            measure=lambda runs: float(eps(runs)[3] / eps(runs)[:3].max()),
+            rule=at_least(r.table1_yaw, f"substantially: at least {r.table1_yaw:g} x"),
+            needs=("table1",),
+            unit="x (case 4 / max of cases 1-3)",
+            published=pub_y[3] / max(pub_y[:3]),
+            note="our yaw loop sees no input oscillation from xi_eta1 (Fig. 4): the paper's "
             "Fig. 4d oscillation is not reproduced",
-            lambda runs: case4_as(runs, 3, 1.0),
+            breaks=lambda runs: case4_as(runs, 3, 1.0),
         ),
     ]
 
@@ -726,21 +729,21 @@ def _stretch(run: Run, var: str, factor: float) -> TrialRun:
 
 
 def fig6_checks() -> list[Check]:
-    def st(runs: Runs, band: float, rel: bool) -> np.ndarray:
+    def st(runs: RunMap, band: float, rel: bool) -> np.ndarray:
         return np.atleast_1d(
             np.asarray(position_settling(runs["fig6"].dataset, band, rel).values, float)
         )
 
     return [
         Check(
-            "Every initial position settles in fixed time, T about 1.7 s",
-            "Sec. 4.2, Fig. 6",
-            lambda runs: float(np.max(st(runs, 0.02, True))),
-            about(1.7, words="T about 1.7 s: +-25 %"),
-            ("fig6",),
-            "s (slowest case, 2 % band)",
-            1.7,
-            lambda runs, x: (
+            claim="Every initial position settles in fixed time, T about 1.7 s",
+            source="Sec. 4.2, Fig. 6",
+            measure=lambda runs: float(np.max(st(runs, 0.02, True))),
+            rule=about(1.7, words="T about 1.7 s: +-25 %"),
+            needs=("fig6",),
+            unit="s (slowest case, 2 % band)",
+            published=1.7,
+            note=lambda runs, x: (
                 "settling of |e_p| into 2 % of |e_p(0)|, cases c = -2, -1, 2, 3: "
                 + ", ".join(f"{v:.2f}" for v in st(runs, 0.02, True))
                 + " s; into 1 cm: "
@@ -748,7 +751,7 @@ def fig6_checks() -> list[Check]:
                 + " s. The paper states no band; the larger |c|, the longer (saturation and the "
                 "eq. 2 realisability projection act in the large-error phase)"
             ),
-            lambda runs: {"fig6": _stretch(runs["fig6"], "e", 1.5)},
+            breaks=lambda runs: {"fig6": _stretch(runs["fig6"], "e", 1.5)},
         )
     ]
 
@@ -765,7 +768,7 @@ def _quiet(run: Run) -> float:
 
 
 def rate_check(rows: list[dict[str, object]], r: Readings = READ) -> Check:
-    def chatter(runs: Runs) -> Runs:  # a 20 Hz, 0.2 N m roll-torque limit cycle over 6-9 s
+    def chatter(runs: RunMap) -> RunMap:  # a 20 Hz, 0.2 N m roll-torque limit cycle over 6-9 s
         x = runs[RATE_RUN]
         t = x.dataset.time.values
         u = np.array(x.dataset["u"].values)
@@ -778,19 +781,19 @@ def rate_check(rows: list[dict[str, object]], r: Readings = READ) -> Check:
     )
     td = next((w for w in rows if w["configuration"].startswith("200 Hz, implicit, td_rho")), {})
     return Check(
-        "The closed loop runs at the paper's 200 Hz with Table 2 gains",
-        "Sec. 4",
-        lambda runs: _quiet(runs[RATE_RUN]),
-        at_most(r.chatter_std, f"completes and std(tau_1, 6-9 s) <= {r.chatter_std:g} N m"),
-        (RATE_RUN,),
-        "N m (std of tau_1, 6-9 s, table3 FTDOB-NFTBS)",
-        "runs (no chattering is reported)",
-        "with our implicit Euler steps of the TDs/FTDOs. It holds because td_rho with "
+        claim="The closed loop runs at the paper's 200 Hz with Table 2 gains",
+        source="Sec. 4",
+        measure=lambda runs: _quiet(runs[RATE_RUN]),
+        rule=at_most(r.chatter_std, f"completes and std(tau_1, 6-9 s) <= {r.chatter_std:g} N m"),
+        needs=(RATE_RUN,),
+        unit="N m (std of tau_1, 6-9 s, table3 FTDOB-NFTBS)",
+        published="runs (no chattering is reported)",
+        note="with our implicit Euler steps of the TDs/FTDOs. It holds because td_rho with "
         "r2 = 1e6 sits on its sliding set whenever the step of its input is <= Ts^2 r2 / 2 "
         "= 12.5 rad/s, so sigma_rho is the backward difference of alpha_rho (no filtering); "
         "a filtering td_rho (r2 = 2000) gives a roll limit cycle (std tau_1 "
         f"{float(td.get('std tau_1 6-9 s [N m]', np.nan)):.3g} N m). Forward Euler: " + fwd,
-        chatter,
+        breaks=chatter,
         spread=True,
     )
 
@@ -899,10 +902,10 @@ def spread_specs() -> dict[str, RunSpec]:
     return {n: RunSpec(SCENARIO[n[:2]], n[3:]) for n in SPREAD_RUNS}
 
 
-def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int = 0) -> Summary:
+def reproduce(out_dir: Path, runs: RunSource | None = None, claims_trials: int = 0) -> Summary:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    runs = runs or RunProvider("quadrotor")
+    runs = runs or RunSource("quadrotor")
     if claims_trials <= 0:
         runs.progress.total = N_BASE
     rdir = out / "runs"
@@ -1082,4 +1085,4 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
     doc.table(rates)
     assert all(p.exists() for p in figures.values())
     doc.write(out)
-    return Summary(PAPER, claims, out, claims_trials)
+    return Summary(paper=PAPER, claims=claims, out_dir=out, claims_trials=claims_trials)

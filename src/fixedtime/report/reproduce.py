@@ -8,44 +8,13 @@ import os
 import sys
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from fixedtime.report.claims import Claim, claims_frame  # noqa: F401  (re-exported)
+from fixedtime.report.claims import Summary
 
-
-@dataclass(frozen=True)
-class Summary:
-    paper: str
-    claims: list[Claim] = field(default_factory=list)
-    out_dir: Path | None = None
-    claims_trials: int = 0  # N of the claims distribution (0: decided at the paper's setting)
-
-    @property
-    def ok(self) -> bool:
-        return all(c.holds is not False for c in self.claims)
-
-    @property
-    def text(self) -> str:
-        n_yes = sum(c.holds is True for c in self.claims)
-        n_no = sum(c.holds is False for c in self.claims)
-        lines = [f"{self.paper}: {n_yes} claims reproduced, {n_no} not, report in {self.out_dir}"]
-        for c in self.claims:
-            mark = {True: "yes", False: "NO ", None: "n/a"}[c.holds]
-            frac = f"; holds in {c.fraction:.0%} of {c.trials} trials" if c.trials else ""
-            flag = " FLAGGED (under half)" if c.flagged else ""
-            lines.append(
-                f"  [{mark}] {c.claim} ({c.source}): ours {_fmt(c.ours)} {c.unit}{frac}{flag}"
-            )
-        return "\n".join(lines)
-
-
-def _fmt(v: float | str) -> str:
-    return f"{v:.4g}" if isinstance(v, float) else str(v)
-
-
-# paper key -> module with `reproduce(out_dir: Path, runs: Runs | None) -> Summary` and
+# paper key -> module with `reproduce(out_dir: Path, runs: RunSource | None) -> Summary` and
 # `N_RUNS` (runs per reproduction)
 _MODULES = {
     "arm-admittance": "fixedtime.report.arm_admittance",
@@ -85,7 +54,7 @@ def reproduce_paper(
     ``bar``: progress as a bar or as lines (default: a bar on a terminal)."""
     from fixedtime.progress import Progress
     from fixedtime.report.index import write_summary
-    from fixedtime.report.runs import Runs
+    from fixedtime.report.runs import RunSource
     from fixedtime.report.spread import CLAIMS_TRIALS
 
     module = importlib.import_module(REPRODUCTIONS[key])
@@ -98,7 +67,7 @@ def reproduce_paper(
         raise ValueError(f"claims_trials must be >= 0, got {claims_trials}")
     t0 = time.perf_counter()
     with Progress(key, total=module.N_RUNS, enabled=progress, bar=bar) as shown:
-        runs = Runs(key, mode, shown)  # type: ignore[arg-type]
+        runs = RunSource(key, mode, shown)  # type: ignore[arg-type]
         try:
             summary: Summary = module.reproduce(out, runs, claims_trials=claims_trials)
             wall = time.perf_counter() - t0

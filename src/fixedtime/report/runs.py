@@ -1,7 +1,7 @@
 """Where a reproduction's runs come from: simulated and saved, or loaded from a saved tree.
 
 A reproduction asks ``runs.run(...)`` and ``runs.montecarlo(...)`` for every run it
-needs; :class:`Runs` either simulates (``runner.run``, ``run_montecarlo``), loads the run
+needs; :class:`RunSource` either simulates (``runner.run``, ``run_montecarlo``), loads the run
 saved in that directory (``mode="replay"``, what ``fixedtime report DIR`` uses), or loads
 it if it is complete and made with the same parameters and simulates it otherwise
 (``mode="resume"``). Each run is one unit of the paper's :class:`~fixedtime.progress.Progress`.
@@ -52,7 +52,7 @@ def _differences(saved: Mapping[str, Any], now: Mapping[str, Any]) -> list[str]:
     ]
 
 
-class Runs:
+class RunSource:
     """The runs of one paper (``paper`` is its key in ``fixedtime reproduce``)."""
 
     def __init__(self, paper: str, mode: Mode = "simulate", progress: Progress | None = None):

@@ -26,7 +26,7 @@ from fixedtime.core.fixed_time import lambda_exponent, sigma_exponent
 from fixedtime.report.claims import (
     Check,
     Run,
-    Runs,
+    RunMap,
     about,
     at_least,
     at_most,
@@ -137,7 +137,7 @@ def joint_metric(ds: xr.Dataset, metric: str) -> np.ndarray:
     return np.asarray((iae if metric == "IAE" else itae)(ds.e), dtype=float)
 
 
-def wins(runs: Runs, metric: str) -> np.ndarray:
+def wins(runs: RunMap, metric: str) -> np.ndarray:
     """Per joint: DOBFTSMC's value strictly below both baselines' (NaN loses)."""
     v = {c: joint_metric(runs[arm(c)].dataset, metric) for c in CONTROLLERS}
     return v["dobftsmc"] < np.minimum(v["ftsmc"], v["anftsmc"])
@@ -288,13 +288,13 @@ def scale(run: Run, var: str, factor: float, comp: int | None = 0,
     return perturb(run, **{var: xr.where(m, da * factor, da).transpose(*da.dims)})
 
 
-def _with(runs: Runs, name: str, fn: Callable[[Run], Run]) -> Runs:
+def _with(runs: RunMap, name: str, fn: Callable[[Run], Run]) -> RunMap:
     out = dict(runs)
     out[name] = fn(runs[name])
     return out
 
 
-def _late(runs: Runs, name: str, until: float, amount: float) -> Runs:
+def _late(runs: RunMap, name: str, until: float, amount: float) -> RunMap:
     """Settling delayed: joint 1's error held ``amount`` out until ``until``."""
     return _with(runs, name, lambda r: offset(r, "e", amount, until=until))
 
@@ -308,83 +308,83 @@ def observer_checks() -> list[Check]:
     """Sec. 4.1 (Figs. 4-5): the standalone observer on x_d(t)."""
     b0, b1 = OBS_BANDS
 
-    def fig4(runs: Runs) -> np.ndarray:
+    def fig4(runs: RunMap) -> np.ndarray:
         return observer_settling(runs["fig4"].dataset, b0)
 
-    def fig5_ratio(runs: Runs) -> np.ndarray:
+    def fig5_ratio(runs: RunMap) -> np.ndarray:
         tds = np.asarray(runs["fig5"].values["T_ds"], dtype=float)
         return observer_settling(runs["fig5"].dataset, b0) / tds
 
-    def fig5_fine(runs: Runs) -> float:
+    def fig5_fine(runs: RunMap) -> float:
         tds = np.asarray(runs["fig5"].values["T_ds"], dtype=float)
         return float(np.max(observer_settling(runs["fig5"].dataset, b1) / tds))
 
-    def first_late(runs: Runs) -> Runs:  # trial 0 settles after 1.2 T_d
+    def first_late(runs: RunMap) -> RunMap:  # trial 0 settles after 1.2 T_d
         return _with(runs, "fig4", lambda r: offset(r, "e_d", 2 * b0, until=1.2 * T_D_SEC41,
                                                     comp=None, trial=0))  # fmt: skip
 
     return [
         Check(
-            "The observer settles before T_d from every initial state",
-            "Sec. 4.1, Fig. 4",
-            lambda r: float(np.max(fig4(r))),
-            at_most(T_D_SEC41, "before T_d: every settling time < T_d", strict=True),
-            ("fig4",),
-            "s",
-            f"< T_d = {T_D_SEC41:g} s",
-            lambda r, x: (
+            claim="The observer settles before T_d from every initial state",
+            source="Sec. 4.1, Fig. 4",
+            measure=lambda r: float(np.max(fig4(r))),
+            rule=at_most(T_D_SEC41, "before T_d: every settling time < T_d", strict=True),
+            needs=("fig4",),
+            unit="s",
+            published=f"< T_d = {T_D_SEC41:g} s",
+            note=lambda r, x: (
                 f"largest of six settling times of |e_d| into {b0:g} (NaN: one never "
                 f"settles); into {b1:g}: largest "
                 f"{np.max(observer_settling(r['fig4'].dataset, b1)):.3f} s"
             ),
-            first_late,
+            breaks=first_late,
         ),
         Check(
-            "The settling time is about the same whatever the initial state",
-            "Sec. 4.1, Fig. 4",
-            lambda r: float(np.ptp(fig4(r))),
-            at_most(0.25 * T_D_SEC41, "'approximately the same': spread <= T_d/4"),
-            ("fig4",),
-            "s",
-            "approximately the same",
-            lambda r, x: (
+            claim="The settling time is about the same whatever the initial state",
+            source="Sec. 4.1, Fig. 4",
+            measure=lambda r: float(np.ptp(fig4(r))),
+            rule=at_most(0.25 * T_D_SEC41, "'approximately the same': spread <= T_d/4"),
+            needs=("fig4",),
+            unit="s",
+            published="approximately the same",
+            note=lambda r, x: (
                 f"spread (max - min) of the six settling times, range "
                 f"{np.min(fig4(r)):.3f}-{np.max(fig4(r)):.3f} s; the paper gives no number, so "
                 "the band is ours (a quarter of T_d)"
             ),
-            lambda r: _with(
+            breaks=lambda r: _with(
                 r, "fig4", lambda x: offset(x, "e_d", 2 * b0, until=0.9, comp=None, trial=0)
             ),  # fmt: skip
         ),
         Check(
-            "The observer settles before each predefined T_d in {0.5, 1.5, 3, 5, 8, 10} s",
-            "Sec. 4.1, Fig. 5",
-            lambda r: float(np.max(fig5_ratio(r))),
-            at_most(1.0, "within T_d: settling / T_d < 1 for every T_d", strict=True),
-            ("fig5",),
-            "x T_d",
-            "< 1",
-            lambda r, x: (
+            claim="The observer settles before each predefined T_d in {0.5, 1.5, 3, 5, 8, 10} s",
+            source="Sec. 4.1, Fig. 5",
+            measure=lambda r: float(np.max(fig5_ratio(r))),
+            rule=at_most(1.0, "within T_d: settling / T_d < 1 for every T_d", strict=True),
+            needs=("fig5",),
+            unit="x T_d",
+            published="< 1",
+            note=lambda r, x: (
                 f"largest settling / T_d over the six T_d (band {b0:g}); into "
                 f"{b1:g}: largest ratio {fig5_fine(r):.3f} (NaN: a run never enters that band)"
             ),
-            lambda r: _with(
+            breaks=lambda r: _with(
                 r, "fig5", lambda x: offset(x, "e_d", 2 * b0, until=0.6, comp=None, trial=0)
             ),  # fmt: skip
         ),
         Check(
-            "The larger T_d, the longer the observer takes",
-            "Sec. 4.1, Fig. 5",
-            lambda r: float(np.min(np.diff(observer_settling(r["fig5"].dataset, b0)))),
-            at_least(0.0, "'the larger T_d, the more time': settling times increase", True),
-            ("fig5",),
-            "s",
-            "increasing",
-            lambda r, x: (
+            claim="The larger T_d, the longer the observer takes",
+            source="Sec. 4.1, Fig. 5",
+            measure=lambda r: float(np.min(np.diff(observer_settling(r["fig5"].dataset, b0)))),
+            rule=at_least(0.0, "'the larger T_d, the more time': settling times increase", True),
+            needs=("fig5",),
+            unit="s",
+            published="increasing",
+            note=lambda r, x: (
                 "smallest step between consecutive settling times (T_d = 0.5 .. "
                 "10 s): " + " < ".join(f"{v:.2f}" for v in observer_settling(r["fig5"].dataset, b0))
             ),
-            lambda r: _with(r, "fig5", _last_like_previous),
+            breaks=lambda r: _with(r, "fig5", _last_like_previous),
         ),
     ]
 
@@ -404,11 +404,11 @@ def tracking_checks() -> list[Check]:
     T_d = float(PRINTED["T_d"])
     t_r = max(PRINTED["T_d"], PRINTED["T_r"])
 
-    def settle_all(runs: Runs) -> dict[str, float]:
+    def settle_all(runs: RunMap) -> dict[str, float]:
         """||e1|| settling into 1e-2 rad per controller."""
         return {LABELS[c]: norm_settle(runs[arm(c)].dataset) for c in CONTROLLERS}
 
-    def obs_note(r: Runs, x: float) -> str:
+    def obs_note(r: RunMap, x: float) -> str:
         o = observer_times(r[dob].dataset)
         return (
             f"time after which ||f_true - f_hat|| stays within {F_BAND:.0%} of max ||f_true|| "
@@ -421,45 +421,45 @@ def tracking_checks() -> list[Check]:
             "table below"
         )
 
-    def faster(runs: Runs) -> float:
+    def faster(runs: RunMap) -> float:
         s = settle_all(runs)
         return s["DOBFTSMC"] / min(s["FTSMC"], s["ANFTSMC"])
 
-    def steady(runs: Runs) -> float:
+    def steady(runs: RunMap) -> float:
         v = {c: tail_rms(runs[arm(c)].dataset) for c in CONTROLLERS}
         return v["dobftsmc"] / min(v["ftsmc"], v["anftsmc"])
 
-    def converge(runs: Runs) -> float:
+    def converge(runs: RunMap) -> float:
         return float(np.max(list(settle_all(runs).values())))
 
     return [
         Check(
-            "DOBFTSMC accomplishes the tracking in about 1.2 s",
-            "Sec. 4.2, Fig. 6",
-            lambda r: track_time(r[dob].dataset),
-            about(1.2, words="'approximately 1.2 seconds': 1.2 s +-25 %"),
-            (dob,),
-            "s",
-            1.2,
-            lambda r, x: (
+            claim="DOBFTSMC accomplishes the tracking in about 1.2 s",
+            source="Sec. 4.2, Fig. 6",
+            measure=lambda r: track_time(r[dob].dataset),
+            rule=about(1.2, words="'approximately 1.2 seconds': 1.2 s +-25 %"),
+            needs=(dob,),
+            unit="s",
+            published=1.2,
+            note=lambda r, x: (
                 f"time after which every |e1i| stays within {TRACK_BANDS[0]:g} rad "
                 f"(into {TRACK_BANDS[1]:g} rad: "
                 f"{track_time(r[dob].dataset, TRACK_BANDS[1]):.3f} s). Our q_d and e1(0) are "
                 "not Ref. [43]'s"
             ),
-            lambda r: _late(r, dob, 2.0, 2 * TRACK_BANDS[0]),
+            breaks=lambda r: _late(r, dob, 2.0, 2 * TRACK_BANDS[0]),
             spread=True,
         ),
         Check(
-            "The observer reconstructs the lumped uncertainty within a short time",
-            "Sec. 4.2, Fig. 7",
-            lambda r: float(observer_times(r[dob].dataset)["settle"]),
-            at_most(T_d, f"'within a predetermined time': <= T_d = {T_d:g} s"),
-            (dob,),
-            "s",
-            f"extremely short (T_d = {T_d:g} s)",
-            obs_note,
-            lambda r: _with(
+            claim="The observer reconstructs the lumped uncertainty within a short time",
+            source="Sec. 4.2, Fig. 7",
+            measure=lambda r: float(observer_times(r[dob].dataset)["settle"]),
+            rule=at_most(T_d, f"'within a predetermined time': <= T_d = {T_d:g} s"),
+            needs=(dob,),
+            unit="s",
+            published=f"extremely short (T_d = {T_d:g} s)",
+            note=obs_note,
+            breaks=lambda r: _with(
                 r,
                 dob,
                 lambda x: offset(
@@ -469,75 +469,77 @@ def tracking_checks() -> list[Check]:
             spread=True,
         ),
         Check(
-            "The sliding variable reaches s = 0 within t_r = max(T_d, T_r) (as printed)",
-            "Sec. 4.2, Fig. 6(c); Theorem 3",
-            lambda r: reaching_time(r[dob].dataset),
-            at_most(t_r, f"fixed-time reaching: ||s|| in {S_BAND:g} within max(T_d, T_r)"),
-            (dob,),
-            "s",
-            t_r,
-            lambda r, x: (
+            claim="The sliding variable reaches s = 0 within t_r = max(T_d, T_r) (as printed)",
+            source="Sec. 4.2, Fig. 6(c); Theorem 3",
+            measure=lambda r: reaching_time(r[dob].dataset),
+            rule=at_most(t_r, f"fixed-time reaching: ||s|| in {S_BAND:g} within max(T_d, T_r)"),
+            needs=(dob,),
+            unit="s",
+            published=t_r,
+            note=lambda r, x: (
                 f"time after which ||s|| stays within {S_BAND:g} rad/s; the printed "
                 f"T_r = {PRINTED['T_r']:.3f} s is a one-joint bound, not a bound for 7 joints "
                 "(eqs. 40-41 drop Lemma 1's n^(1-w)): the review measured 3.72 s on our vector "
                 f"field{_corrected('T_r')}. ||s(0)|| = "
                 f"{reaching_regimes(r[dob].dataset)['norm_s0']:.3f}"
             ),
-            lambda r: _with(
+            breaks=lambda r: _with(
                 r, dob, lambda x: offset(x, "norm_s", 5 * S_BAND, until=t_r + 0.5, comp=None)
             ),  # fmt: skip
             spread=True,
         ),
         Check(
-            "All three controllers converge in finite time",
-            "Sec. 4.2, Figs. 6, 8, 9",
-            converge,
-            at_most(
+            claim="All three controllers converge in finite time",
+            source="Sec. 4.2, Figs. 6, 8, 9",
+            measure=converge,
+            rule=at_most(
                 4.0,
                 "converged: ||e1|| stays within 1e-2 rad over at least the last 1 s of the 5 s run",
             ),  # fmt: skip
-            names,
-            "s",
-            "all converge",
-            lambda r, x: (
+            needs=names,
+            unit="s",
+            published="all converge",
+            note=lambda r, x: (
                 f"largest settling of ||e1|| into {TRACK_BANDS[0]:g} rad: "
                 + ", ".join(f"{k} {v:.3f} s" for k, v in settle_all(r).items())
             ),
-            lambda r: _with(
+            breaks=lambda r: _with(
                 r, arm("ftsmc"), lambda x: offset(x, "e", 5 * TRACK_BANDS[0], since=4.5)
             ),  # fmt: skip
             spread=True,
         ),
         Check(
-            "DOBFTSMC converges faster than FTSMC and ANFTSMC",
-            "Sec. 4.2, Fig. 10",
-            faster,
-            at_most(1.0, "faster: DOBFTSMC's settling / the faster baseline's < 1", True),
-            names,
-            "x",
-            "< 1",
-            lambda r, x: (
+            claim="DOBFTSMC converges faster than FTSMC and ANFTSMC",
+            source="Sec. 4.2, Fig. 10",
+            measure=faster,
+            rule=at_most(1.0, "faster: DOBFTSMC's settling / the faster baseline's < 1", True),
+            needs=names,
+            unit="x",
+            published="< 1",
+            note=lambda r, x: (
                 f"||e1|| into {TRACK_BANDS[0]:g} rad: "
                 + ", ".join(f"{k} {v:.3f} s" for k, v in settle_all(r).items())
             ),
-            lambda r: _late(r, dob, 1.2 * converge(r) + 0.2, 2 * TRACK_BANDS[0]),
+            breaks=lambda r: _late(r, dob, 1.2 * converge(r) + 0.2, 2 * TRACK_BANDS[0]),
             spread=True,
         ),
         Check(
-            "DOBFTSMC has higher steady-state accuracy than FTSMC and ANFTSMC",
-            "Sec. 4.2, Fig. 10",
-            steady,
-            at_most(1.0, "higher accuracy: DOBFTSMC's tail RMS / the best baseline's < 1", True),
-            names,
-            "x",
-            "< 1",
-            lambda r, x: (
+            claim="DOBFTSMC has higher steady-state accuracy than FTSMC and ANFTSMC",
+            source="Sec. 4.2, Fig. 10",
+            measure=steady,
+            rule=at_most(
+                1.0, "higher accuracy: DOBFTSMC's tail RMS / the best baseline's < 1", True
+            ),
+            needs=names,
+            unit="x",
+            published="< 1",
+            note=lambda r, x: (
                 f"RMS of ||e1|| over the last {TAIL:g} s: "
                 + ", ".join(
                     f"{LABELS[c]} {tail_rms(r[arm(c)].dataset):.3g} rad" for c in CONTROLLERS
                 )
             ),  # fmt: skip
-            lambda r: _with(
+            breaks=lambda r: _with(
                 r, dob, lambda x: scale(x, "e", 2.0 / max(steady(r), 1e-12), comp=None)
             ),
             spread=True,
@@ -557,13 +559,13 @@ def ranking_checks() -> list[Check]:
         )
         var = "u" if metric == "EC" else "e"
 
-        def note(r: Runs, x: float, metric: str = metric, unit: str = unit) -> str:
+        def note(r: RunMap, x: float, metric: str = metric, unit: str = unit) -> str:
             w = wins(r, metric)
             won = ", ".join(f"q{j + 1}" for j in range(7) if w[j]) or "no joint"
             lost = ", ".join(f"q{j + 1}" for j in range(7) if not w[j]) or "none"
             return f"{metric} [{unit}] per joint over [0, t_f]; lowest on {won}; not on {lost}"
 
-        def worse(r: Runs, var: str = var, metric: str = metric) -> Runs:
+        def worse(r: RunMap, var: str = var, metric: str = metric) -> RunMap:
             # DOBFTSMC's joint-1 error (or torque) large enough to lose joint 1
             v = {c: joint_metric(r[arm(c)].dataset, metric)[0] for c in CONTROLLERS}
             f = 2.0 * max(v["ftsmc"], v["anftsmc"]) / max(v["dobftsmc"], 1e-300)
@@ -572,15 +574,16 @@ def ranking_checks() -> list[Check]:
 
         out.append(
             Check(
-                f"DOBFTSMC has the lowest {metric} on every joint",
-                f"Sec. 4.2, {table}",
-                lambda r, metric=metric: float(np.sum(wins(r, metric))),
-                at_least(7, "'lower ... than the other two controllers': all 7 joints"),
-                names,
-                "joints of 7",
-                "7/7 joints" + ("" if pub_ok else " (not so in the printed table itself)"),
-                note,
-                worse,
+                claim=f"DOBFTSMC has the lowest {metric} on every joint",
+                source=f"Sec. 4.2, {table}",
+                measure=lambda r, metric=metric: float(np.sum(wins(r, metric))),
+                rule=at_least(7, "'lower ... than the other two controllers': all 7 joints"),
+                needs=names,
+                unit="joints of 7",
+                published="7/7 joints"
+                + ("" if pub_ok else " (not so in the printed table itself)"),
+                note=note,
+                breaks=worse,
                 spread=True,
             )
         )
@@ -593,7 +596,7 @@ def theorem_checks() -> list[Check]:
     t_s = float(PRINTED["t_s"])
     T_s = float(PRINTED["T_s"])
 
-    def note_Ts(r: Runs, x: float) -> str:
+    def note_Ts(r: RunMap, x: float) -> str:
         worst, e0 = worst_sliding(dict(r[dob].values))
         return (
             f"NOT A BOUND (as printed): T_s = max(T_d, T_r) + t_s = {T_s:.3f} s uses one-joint "
@@ -606,31 +609,31 @@ def theorem_checks() -> list[Check]:
 
     return [
         Check(
-            "Tracking errors settle within T_s <= t_r + t_s (Theorem 3 as printed)",
-            "Sec. 3.3, Theorem 3",
-            lambda r: norm_settle(r[dob].dataset, TRACK_BANDS[1]),
-            at_most(T_s, "T_s of Theorem 3 with Table 2's gains, as printed"),
-            (dob,),
-            "s",
-            T_s,
-            note_Ts,
-            lambda r: _late(r, dob, T_s + 0.1, 2 * TRACK_BANDS[1]),
+            claim="Tracking errors settle within T_s <= t_r + t_s (Theorem 3 as printed)",
+            source="Sec. 3.3, Theorem 3",
+            measure=lambda r: norm_settle(r[dob].dataset, TRACK_BANDS[1]),
+            rule=at_most(T_s, "T_s of Theorem 3 with Table 2's gains, as printed"),
+            needs=(dob,),
+            unit="s",
+            published=T_s,
+            note=note_Ts,
+            breaks=lambda r: _late(r, dob, T_s + 0.1, 2 * TRACK_BANDS[1]),
         ),
         Check(
-            "The sliding phase ends within t_s (eq. 44) from any e1(0)",
-            "Sec. 3.3, eq. (44)",
-            lambda r: worst_sliding(dict(r[dob].values))[0],
-            at_most(t_s, f"fixed time: every sliding time <= t_s = {t_s:.3g} s (Table 2)"),
-            (dob,),
-            "s",
-            t_s,
-            lambda r, x: (
+            claim="The sliding phase ends within t_s (eq. 44) from any e1(0)",
+            source="Sec. 3.3, eq. (44)",
+            measure=lambda r: worst_sliding(dict(r[dob].values))[0],
+            rule=at_most(t_s, f"fixed time: every sliding time <= t_s = {t_s:.3g} s (Table 2)"),
+            needs=(dob,),
+            unit="s",
+            published=t_s,
+            note=lambda r, x: (
                 "largest time of e1' = -N(e1)(k_a sig^a + k_b sig^b) (exponents on "
                 f"||e1||) to ||e1|| < 1e-6 from e1(0) = x (1, .., 1), x in {SLIDING_STARTS} rad, "
                 "and (10, 0, .., 0) rad. NOT A BOUND (as printed): eq. (44) is the one-joint "
                 "bound of Theorem 1"
             ),
-            lambda r: _with(
+            breaks=lambda r: _with(
                 r,
                 dob,
                 lambda x: perturb(
@@ -659,54 +662,56 @@ def montecarlo_checks() -> list[Check]:
 
     return [
         Check(
-            "Every Monte Carlo trial stays on track (masses +-10 %, Weierstrass disturbance)",
-            "Sec. 4.3, Figs. 11-12",
-            lambda r: mc_final(r[mc].dataset),
-            at_most(
+            claim="Every Monte Carlo trial stays on track (masses +-10 %, Weierstrass disturbance)",
+            source="Sec. 4.3, Figs. 11-12",
+            measure=lambda r: mc_final(r[mc].dataset),
+            rule=at_most(
                 ON_TRACK,
                 f"'stable tracking': ||e1|| < {ON_TRACK:g} rad over the last "
                 "1 s in every trial, none stopped",
             ),  # fmt: skip
-            (mc,),
-            "rad",
-            "stable tracking",
-            lambda r, x: (
+            needs=(mc,),
+            unit="rad",
+            published="stable tracking",
+            note=lambda r, x: (
                 f"max over {r[mc].dataset.sizes['trial']} trials of ||e1|| over "
                 "the last 1 s (NaN: a trial stopped)"
             ),
-            lambda r: _with(r, mc, lambda x: offset(x, "e", 5 * ON_TRACK, since=4.0, trial=0)),
+            breaks=lambda r: _with(
+                r, mc, lambda x: offset(x, "e", 5 * ON_TRACK, since=4.0, trial=0)
+            ),
         ),
         Check(
-            "The error curves of the trials nearly coincide",
-            "Sec. 4.3, Figs. 11-12",
-            lambda r: mc_spread(r[mc].dataset)[0],
-            at_most(
+            claim="The error curves of the trials nearly coincide",
+            source="Sec. 4.3, Figs. 11-12",
+            measure=lambda r: mc_spread(r[mc].dataset)[0],
+            rule=at_most(
                 COINCIDE, f"'almost coincident': std over trials <= {COINCIDE:.0%} of ||e1(0)||"
             ),  # fmt: skip
-            (mc,),
-            "x ||e1(0)||",
-            "almost coincident",
-            lambda r, x: (
+            needs=(mc,),
+            unit="x ||e1(0)||",
+            published="almost coincident",
+            note=lambda r, x: (
                 "max over time of the std over trials of ||e1|| (at t = "
                 f"{mc_spread(r[mc].dataset)[1]:.3f} s) / ||e1(0)|| = "
                 f"{mc_spread(r[mc].dataset)[2]:.3f} rad"
             ),
-            lambda r: _with(r, mc, lambda x: scale(x, "e", 3.0, comp=None, trial=0)),
+            breaks=lambda r: _with(r, mc, lambda x: scale(x, "e", 3.0, comp=None, trial=0)),
         ),
         Check(
-            "The lumped uncertainty is reconstructed in every Monte Carlo trial",
-            "Sec. 4.3, Fig. 13",
-            lambda r: float(np.max(mc_observer(r[mc].dataset))),
-            at_most(T_d, f"within the predefined time: <= T_d = {T_d:g} s in every trial"),
-            (mc,),
-            "s",
-            f"<= T_d = {T_d:g} s",
-            lambda r, x: (
+            claim="The lumped uncertainty is reconstructed in every Monte Carlo trial",
+            source="Sec. 4.3, Fig. 13",
+            measure=lambda r: float(np.max(mc_observer(r[mc].dataset))),
+            rule=at_most(T_d, f"within the predefined time: <= T_d = {T_d:g} s in every trial"),
+            needs=(mc,),
+            unit="s",
+            published=f"<= T_d = {T_d:g} s",
+            note=lambda r, x: (
                 f"largest over trials of the Fig. 7 measure (||f_true - f_hat|| "
                 f"within {F_BAND:.0%} of max ||f_true||); median "
                 f"{np.median(mc_observer(r[mc].dataset)):.3f} s"
             ),
-            lambda r: _with(
+            breaks=lambda r: _with(
                 r,
                 mc,
                 lambda x: offset(
@@ -719,23 +724,23 @@ def montecarlo_checks() -> list[Check]:
             ),  # fmt: skip
         ),
         Check(
-            "The control input is comparatively large at the beginning",
-            "Sec. 4.3, Fig. 14",
-            lambda r: float(np.min(early_late(r[mc].dataset))),
-            at_least(
+            claim="The control input is comparatively large at the beginning",
+            source="Sec. 4.3, Fig. 14",
+            measure=lambda r: float(np.min(early_late(r[mc].dataset))),
+            rule=at_least(
                 LARGE,
                 f"'comparatively large': peak |u| over t <= {EARLY:g} s at least "
                 f"{LARGE:g} x the peak over t >= {LATE:g} s, in every trial",
             ),  # fmt: skip
-            (mc,),
-            "x",
-            "large at first",
-            lambda r, x: (
+            needs=(mc,),
+            unit="x",
+            published="large at first",
+            note=lambda r, x: (
                 f"smallest over the {r[mc].dataset.sizes['trial']} trials of Fig. 14 "
                 "of the ratio early/late peak |u_i|; median "
                 f"{np.median(early_late(r[mc].dataset)):.2f}"
             ),
-            lambda r: _with(r, mc, clip_early),
+            breaks=lambda r: _with(r, mc, clip_early),
         ),
     ]
 

@@ -29,10 +29,14 @@ from fixedtime.analysis.metrics import (  # noqa: E402
     total_variation,
 )
 from fixedtime.observers.predefined_time_observer import StandaloneObserver  # noqa: E402
-from fixedtime.report.claims import Claim, TrialRun, claims_frame  # noqa: E402
+from fixedtime.report.claims import (  # noqa: E402
+    Claim,
+    Summary,  # noqa: E402
+    TrialRun,
+    claims_frame,
+)
 from fixedtime.report.document import INDEX_NAV, Document  # noqa: E402
-from fixedtime.report.reproduce import Summary  # noqa: E402
-from fixedtime.report.runs import Runs  # noqa: E402
+from fixedtime.report.runs import RunSource  # noqa: E402
 from fixedtime.report.space_claims import (  # noqa: E402
     CONTROLLERS,
     LABELS,
@@ -373,7 +377,7 @@ def _mc_true_params(ds: xr.Dataset, values: dict) -> list:
 N_RUNS = 2 + len(CONTROLLERS) + len(VARIANTS) + 1
 
 
-def paper_runs(out_dir: Path, runs: Runs, walls: dict[str, float] | None = None) -> dict:
+def paper_runs(out_dir: Path, runs: RunSource, walls: dict[str, float] | None = None) -> dict:
     """Every run at the paper's setting by claim name (``fig4``, ``fig5``,
     ``tables4-6/<controller>``, ``tables4-6/dobftsmc <variant>``, ``montecarlo``), from
     ``runs`` (simulated, resumed or replayed from ``out_dir/runs``)."""
@@ -405,10 +409,10 @@ def paper_runs(out_dir: Path, runs: Runs, walls: dict[str, float] | None = None)
     return named
 
 
-def reproduce(out_dir: Path, runs: Runs | None = None, claims_trials: int = 0) -> Summary:
+def reproduce(out_dir: Path, runs: RunSource | None = None, claims_trials: int = 0) -> Summary:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    runs = runs or Runs("space-manipulator")
+    runs = runs or RunSource("space-manipulator")
     if claims_trials > 0 and getattr(runs.progress, "total", None) is not None:
         runs.progress.total += len(SPECS)  # the claims distribution's stores
     walls: dict[str, float] = {}
@@ -489,7 +493,7 @@ def reproduce(out_dir: Path, runs: Runs | None = None, claims_trials: int = 0) -
     tables = {"obs": obs_table, "trk": trk_table, "mc": mc_table, "chat": chat, "f7": f7}
     _document(out, claims, t46, tables, regimes, walls, v_arm, claims_trials, runs.loaded)
     assert all(p.exists() for p in figs)
-    return Summary(PAPER, claims, out, claims_trials)
+    return Summary(paper=PAPER, claims=claims, out_dir=out, claims_trials=claims_trials)
 
 
 def _document(

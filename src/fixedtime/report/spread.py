@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from fixedtime.report.claims import Check, Claim, Runs, TrialRun, with_fraction
+from fixedtime.report.claims import Check, Claim, RunMap, TrialRun, with_fraction
 
 CLAIMS_TRIALS = 64  # default N of ``fixedtime reproduce --claims-trials``
 CLAIMS_SEED = 20261216  # root seed of the claims distributions (recorded in the store)
@@ -36,9 +36,9 @@ def spread_trials(
     out_dir: Path,
     seed: int = CLAIMS_SEED,
     runs: Any = None,
-) -> list[Runs]:
+) -> list[RunMap]:
     """``n_trials`` trials of every spec, as one ``{name: TrialRun}`` per trial. With a
-    :class:`~fixedtime.report.runs.Runs` provider the stores are simulated, resumed or
+    :class:`~fixedtime.report.runs.RunSource` the stores are simulated, resumed or
     (``fixedtime report``) only read, as its mode says."""
     from fixedtime import batch as mc
     from fixedtime.scenarios.registry import get_scenario, resolve

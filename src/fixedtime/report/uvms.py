@@ -38,7 +38,8 @@ from fixedtime.disturbances.uvms import UvmsDisturbance  # noqa: E402
 from fixedtime.report.claims import (  # noqa: E402
     Check,
     Run,
-    Runs,
+    RunMap,
+    Summary,  # noqa: E402
     TrialRun,
     about,
     at_least,
@@ -47,8 +48,7 @@ from fixedtime.report.claims import (  # noqa: E402
     perturb,
 )
 from fixedtime.report.document import INDEX_NAV, Document  # noqa: E402
-from fixedtime.report.reproduce import Summary  # noqa: E402
-from fixedtime.report.runs import Runs as RunProvider  # noqa: E402
+from fixedtime.report.runs import RunSource  # noqa: E402
 from fixedtime.report.spread import RunSpec, decide_over  # noqa: E402
 from fixedtime.sim.integrators import integrate  # noqa: E402
 
@@ -188,11 +188,11 @@ def ic_checks() -> list[Check]:
     """The three-IC claims (L136-L137) on runs ``ic1``-``ic3``."""
     src = "L136-L137"
 
-    def worst(band: float) -> Callable[[Runs], float]:
+    def worst(band: float) -> Callable[[RunMap], float]:
         return lambda r: float(np.max([convergence(r[n], band) for n in IC_NAMES]))
 
-    def times_note(band: float) -> Callable[[Runs, float], str]:
-        def note(r: Runs, x: float) -> str:
+    def times_note(band: float) -> Callable[[RunMap, float], str]:
+        def note(r: RunMap, x: float) -> str:
             t = ", ".join(f"{n.upper()} {convergence(r[n], band):.3f} s" for n in IC_NAMES)
             return (
                 f"last entry of both |e1|_inf and |e2|_inf into {band:g} (m, rad; m/s, rad/s) "
@@ -201,92 +201,94 @@ def ic_checks() -> list[Check]:
 
         return note
 
-    def slower(r: Runs) -> Runs:
+    def slower(r: RunMap) -> RunMap:
         return {**r, **{n: stretched(r[n], 2.0) for n in IC_NAMES}}
 
-    def spread(r: Runs) -> float:
+    def spread(r: RunMap) -> float:
         ts = np.array([convergence(r[n], BANDS[0]) for n in IC_NAMES])
         return float((ts.max() - ts.min()) / ts.mean())
 
-    def ic3_slower(r: Runs) -> Runs:
+    def ic3_slower(r: RunMap) -> RunMap:
         return {**r, "ic3": stretched(r["ic3"], 3.0)}
 
-    def follow(r: Runs) -> float:
+    def follow(r: RunMap) -> float:
         out = []
         for n in IC_NAMES:
             e = r[n].dataset.e.isel(e_component=slice(0, 3))
             out.append(float(np.abs(e.sel(time=slice(FOLLOW_FROM, None))).max()))
         return max(out)
 
-    def drift(r: Runs) -> Runs:
+    def drift(r: RunMap) -> RunMap:
         return {**r, "ic2": offset_after(r["ic2"], "e", FOLLOW_FROM, 2 * FOLLOW_TOL)}
 
-    def obs(r: Runs) -> float:
+    def obs(r: RunMap) -> float:
         return float(np.max([observer_time(r[n]) for n in IC_NAMES]))
 
-    def late_obs(r: Runs) -> Runs:
+    def late_obs(r: RunMap) -> RunMap:
         return {**r, **{n: delayed(r[n], "z2", 1.5) for n in IC_NAMES}}
 
     checks = [
         Check(
-            f"e1 and e2 converge to a small neighbourhood of zero within about 4.5 s "
+            claim=f"e1 and e2 converge to a small neighbourhood of zero within about 4.5 s "
             f"(band {band:g})",
-            src,
-            worst(band),
-            about(4.5, words="within approximately 4.5 s: 4.5 s +-25 %, two-sided"),
-            IC_NAMES,
-            "s",
-            4.5,
-            times_note(band),
-            slower,
+            source=src,
+            measure=worst(band),
+            rule=about(4.5, words="within approximately 4.5 s: 4.5 s +-25 %, two-sided"),
+            needs=IC_NAMES,
+            unit="s",
+            published=4.5,
+            note=times_note(band),
+            breaks=slower,
             spread=True,
         )
         for band in BANDS
     ]
     checks += [
         Check(
-            "The convergence time is nearly identical for the three initial states",
-            src,
-            spread,
-            at_most(SPREAD_TOL, "nearly identical: (max - min) / mean of the three <= 25 %"),
-            IC_NAMES,
-            "",
-            "nearly identical",
-            lambda r, x: (
+            claim="The convergence time is nearly identical for the three initial states",
+            source=src,
+            measure=spread,
+            rule=at_most(SPREAD_TOL, "nearly identical: (max - min) / mean of the three <= 25 %"),
+            needs=IC_NAMES,
+            unit="",
+            published="nearly identical",
+            note=lambda r, x: (
                 f"times into {BANDS[0]:g}: "
                 + ", ".join(f"{convergence(r[n], BANDS[0]):.3f} s" for n in IC_NAMES)
                 + ". The sliding phase (Lemma 2) is finite-time, so the time grows with the "
                 "initial error (see 'Fixed-time or not'); IC1-IC3 span 0.2-2 m"
             ),
-            ic3_slower,
+            breaks=ic3_slower,
             spread=True,
         ),
         Check(
-            "The end effector follows the helical path from all three initial states",
-            "L136",
-            follow,
-            at_most(FOLLOW_TOL, f"accurately followed: |e_xyz| <= 1 cm after {FOLLOW_FROM:g} s"),
-            IC_NAMES,
-            "m",
-            "accurately followed",
-            f"max |e_x|, |e_y|, |e_z| over [{FOLLOW_FROM:g}, 20] s, all ICs",
-            drift,
+            claim="The end effector follows the helical path from all three initial states",
+            source="L136",
+            measure=follow,
+            rule=at_most(
+                FOLLOW_TOL, f"accurately followed: |e_xyz| <= 1 cm after {FOLLOW_FROM:g} s"
+            ),
+            needs=IC_NAMES,
+            unit="m",
+            published="accurately followed",
+            note=f"max |e_x|, |e_y|, |e_z| over [{FOLLOW_FROM:g}, 20] s, all ICs",
+            breaks=drift,
             spread=True,
         ),
         Check(
-            "The FTDO estimates the disturbance within the first second",
-            "L137",
-            obs,
-            at_most(1.0, f"within the first second: |z2 - d|_inf <= {OBS_BAND:g} from <= 1 s"),
-            IC_NAMES,
-            "s",
-            1.0,
-            lambda r, x: (
+            claim="The FTDO estimates the disturbance within the first second",
+            source="L137",
+            measure=obs,
+            rule=at_most(1.0, f"within the first second: |z2 - d|_inf <= {OBS_BAND:g} from <= 1 s"),
+            needs=IC_NAMES,
+            unit="s",
+            published=1.0,
+            note=lambda r, x: (
                 "first time |z2 - d|_inf <= 0.05 for good: "
                 + ", ".join(f"{n.upper()} {observer_time(r[n]):.3f} s" for n in IC_NAMES)
                 + "; d here is d_lumped (equal to d(t) of L134 with the exact model)"
             ),
-            late_obs,
+            breaks=late_obs,
             spread=True,
         ),
     ]
@@ -298,28 +300,28 @@ def reaching_checks(values: Mapping[str, Any]) -> list[Check]:
     sys = reaching_system(values)
     printed, corrected = sys.bound(), sys.corrected_bound()
 
-    def worst(r: Runs) -> float:
+    def worst(r: RunMap) -> float:
         return float(np.max([reach_time(r[n]) for n in IC_NAMES]))
 
-    def late(r: Runs) -> Runs:
+    def late(r: RunMap) -> RunMap:
         return {**r, "ic3": delayed(r["ic3"], "s", corrected + 1.0)}
 
     return [
         Check(
-            f"s reaches the surface within T_s,max ({label})",
-            "L91-L97",
-            worst,
-            at_most(bound, "within T_s,max: a one-sided bound"),
-            IC_NAMES,
-            "s",
-            bound,
-            lambda r, x: (
+            claim=f"s reaches the surface within T_s,max ({label})",
+            source="L91-L97",
+            measure=worst,
+            rule=at_most(bound, "within T_s,max: a one-sided bound"),
+            needs=IC_NAMES,
+            unit="s",
+            published=bound,
+            note=lambda r, x: (
                 f"first time |s|_inf <= {S_TOL:g} for good: "
                 + ", ".join(f"{n.upper()} {reach_time(r[n]):.3f} s" for n in IC_NAMES)
                 + f"; the bound counts from T_o (observer converged); exact per-axis supremum "
                 f"{sys.exact_supremum():.3f} s"
             ),
-            late,
+            breaks=late,
             spread=True,
         )
         for label, bound in (("corrected, n^((1-mu2)/2)", corrected), ("as printed", printed))
@@ -331,8 +333,8 @@ def table3_checks() -> list[Check]:
     src = "Table 3, L145-L146"
     names = tuple(f"t3-{c}" for c in NAMES)
 
-    def min_ratio(worse: str, better: str) -> Callable[[Runs], float]:
-        def f(r: Runs) -> float:
+    def min_ratio(worse: str, better: str) -> Callable[[RunMap], float]:
+        def f(r: RunMap) -> float:
             out = []
             for m in ("IAE", "ITAE"):
                 out += list(position_metric(r[worse], m) / position_metric(r[better], m))
@@ -340,7 +342,7 @@ def table3_checks() -> list[Check]:
 
         return f
 
-    def note(r: Runs, x: float) -> str:
+    def note(r: RunMap, x: float) -> str:
         parts = []
         for m in ("IAE", "ITAE"):
             cells = "; ".join(
@@ -350,46 +352,46 @@ def table3_checks() -> list[Check]:
             parts.append(f"{m} (x/y/z): {cells}")
         return " | ".join(parts)
 
-    def ftdo_worse(r: Runs) -> Runs:
+    def ftdo_worse(r: RunMap) -> RunMap:
         return {**r, "t3-ftdo-ismc": scaled(r["t3-ftdo-ismc"], "e", 30.0)}
 
-    def swapped(r: Runs) -> Runs:
+    def swapped(r: RunMap) -> RunMap:
         return {**r, "t3-ntsmc": r["t3-bsmc"], "t3-bsmc": r["t3-ntsmc"]}
 
-    def ftdo_best(r: Runs) -> float:
+    def ftdo_best(r: RunMap) -> float:
         return min(
             min_ratio("t3-ntsmc", "t3-ftdo-ismc")(r), min_ratio("t3-bsmc", "t3-ftdo-ismc")(r)
         )
 
-    def itae_over_iae(r: Runs) -> float:
+    def itae_over_iae(r: RunMap) -> float:
         run = r["t3-ftdo-ismc"]
         return float(np.max(position_metric(run, "ITAE") / position_metric(run, "IAE")))
 
     return [
         Check(
-            "FTDO-ISMC has the lowest IAE and ITAE on x, y, z",
-            src,
-            ftdo_best,
-            at_least(1.0, "lower on all 12 cells: min baseline / FTDO-ISMC > 1", strict=True),
-            names,
-            "x",
-            "FTDO-ISMC < NTSMC, BSMC",
-            note,
-            ftdo_worse,
+            claim="FTDO-ISMC has the lowest IAE and ITAE on x, y, z",
+            source=src,
+            measure=ftdo_best,
+            rule=at_least(1.0, "lower on all 12 cells: min baseline / FTDO-ISMC > 1", strict=True),
+            needs=names,
+            unit="x",
+            published="FTDO-ISMC < NTSMC, BSMC",
+            note=note,
+            breaks=ftdo_worse,
             spread=True,
         ),
         Check(
-            "FTDO-ISMC has the lowest IAE and ITAE on x, y, z against the sign(s) baselines",
-            src,
-            lambda r: min(
+            claim="FTDO-ISMC has the lowest IAE and ITAE on x, y, z against the sign(s) baselines",
+            source=src,
+            measure=lambda r: min(
                 min_ratio("t3-ntsmc-sign", "t3-ftdo-ismc")(r),
                 min_ratio("t3-bsmc-sign", "t3-ftdo-ismc")(r),
             ),
-            at_least(1.0, "lower on all 12 cells: min baseline / FTDO-ISMC > 1", strict=True),
-            ("t3-ftdo-ismc", "t3-ntsmc-sign", "t3-bsmc-sign"),
-            "x",
-            "FTDO-ISMC < NTSMC, BSMC",
-            lambda r, x: (
+            rule=at_least(1.0, "lower on all 12 cells: min baseline / FTDO-ISMC > 1", strict=True),
+            needs=("t3-ftdo-ismc", "t3-ntsmc-sign", "t3-bsmc-sign"),
+            unit="x",
+            published="FTDO-ISMC < NTSMC, BSMC",
+            note=lambda r, x: (
                 "the same laws and gains with sw = sign(s) (K = 2.5 > max sup |d_i|): they reject "
                 "d exactly in continuous time, at the price of chattering (table 'Chattering'); "
                 + "; ".join(
@@ -397,33 +399,34 @@ def table3_checks() -> list[Check]:
                     for n in ("t3-ftdo-ismc", "t3-ntsmc-sign", "t3-bsmc-sign")
                 )
             ),
-            ftdo_worse,
+            breaks=ftdo_worse,
         ),
         Check(
-            "NTSMC has lower IAE and ITAE than BSMC on x, y, z",
-            "Table 3",
-            min_ratio("t3-bsmc", "t3-ntsmc"),
-            at_least(1.0, "lower on all 6 cells: min BSMC / NTSMC > 1", strict=True),
-            names,
-            "x",
-            "NTSMC < BSMC",
-            lambda r, x: (
+            claim="NTSMC has lower IAE and ITAE than BSMC on x, y, z",
+            source="Table 3",
+            measure=min_ratio("t3-bsmc", "t3-ntsmc"),
+            rule=at_least(1.0, "lower on all 6 cells: min BSMC / NTSMC > 1", strict=True),
+            needs=names,
+            unit="x",
+            published="NTSMC < BSMC",
+            note=lambda r, x: (
                 note(r, x) + ". Baseline gains are not published: ours by the fairness "
                 "rule (docs/assumptions.md), never tuned to Table 3"
             ),
-            swapped,
+            breaks=swapped,
             spread=True,
         ),
         Check(
-            "Our Table 3 is consistent with convergence by 4.5 s: ITAE <= 4.5 IAE (FTDO-ISMC)",
-            "Table 3 vs L136",
-            itae_over_iae,
-            at_most(4.5, "an error gone after 4.5 s has ITAE / IAE <= 4.5 s"),
-            ("t3-ftdo-ismc",),
-            "s",
-            "published ITAE / IAE: 5.99, 6.03, 6.03 (> 4.5: inconsistent)",
-            "max over x, y, z of our ITAE / IAE (the time centre of |e|)",
-            lambda r: {**r, "t3-ftdo-ismc": offset_after(r["t3-ftdo-ismc"], "e", 4.5, 0.02)},
+            claim="Our Table 3 is consistent with convergence by 4.5 s: "
+            "ITAE <= 4.5 IAE (FTDO-ISMC)",
+            source="Table 3 vs L136",
+            measure=itae_over_iae,
+            rule=at_most(4.5, "an error gone after 4.5 s has ITAE / IAE <= 4.5 s"),
+            needs=("t3-ftdo-ismc",),
+            unit="s",
+            published="published ITAE / IAE: 5.99, 6.03, 6.03 (> 4.5: inconsistent)",
+            note="max over x, y, z of our ITAE / IAE (the time centre of |e|)",
+            breaks=lambda r: {**r, "t3-ftdo-ismc": offset_after(r["t3-ftdo-ismc"], "e", 4.5, 0.02)},
         ),
     ]
 
@@ -431,8 +434,8 @@ def table3_checks() -> list[Check]:
 def sweep_checks() -> list[Check]:
     """Which phases are fixed-time (run ``sweep``: settling against the initial size)."""
 
-    def slope(var: str) -> Callable[[Runs], float]:
-        def f(r: Runs) -> float:
+    def slope(var: str) -> Callable[[RunMap], float]:
+        def f(r: RunMap) -> float:
             ds = r["sweep"].dataset
             x, T = np.asarray(ds[f"{var}_x0"].values), np.asarray(ds[var].values)
             hi = x >= x.max() / 100.0  # the top two decades
@@ -440,8 +443,8 @@ def sweep_checks() -> list[Check]:
 
         return f
 
-    def grows(var: str) -> Callable[[Runs], Runs]:
-        def f(r: Runs) -> Runs:
+    def grows(var: str) -> Callable[[RunMap], RunMap]:
+        def f(r: RunMap) -> RunMap:
             ds = r["sweep"].dataset
             x = np.asarray(ds[f"{var}_x0"].values)
             return {"sweep": perturb(r["sweep"], **{var: ds[var].values * (x / x.min()) ** 0.25})}
@@ -450,7 +453,7 @@ def sweep_checks() -> list[Check]:
 
     rule = at_most(FIXED_SLOPE, "fixed time: d ln T / d ln |x0| <= 0.05 over the top two decades")
 
-    def obs_note(r: Runs, x: float) -> str:
+    def obs_note(r: RunMap, x: float) -> str:
         ds = r["sweep"].dataset
         T, e = np.asarray(ds.obs.values), np.asarray(ds.obs_x0.values)
         over = e[T > 1.0]
@@ -464,45 +467,46 @@ def sweep_checks() -> list[Check]:
 
     return [
         Check(
-            "Observer phase (L87-L89): the FTDO's estimation time is bounded independently "
+            claim="Observer phase (L87-L89): the FTDO's estimation time is bounded independently "
             "of the initial estimate error",
-            "L87-L89",
-            slope("obs"),
-            rule,
-            ("sweep",),
-            "",
-            "fixed time T_o",
-            obs_note,
-            grows("obs"),
+            source="L87-L89",
+            measure=slope("obs"),
+            rule=rule,
+            needs=("sweep",),
+            unit="",
+            published="fixed time T_o",
+            note=obs_note,
+            breaks=grows("obs"),
         ),
         Check(
-            "Reaching phase (L91-L97): the time to s = 0 is bounded independently of s(0)",
-            "L97",
-            slope("reach"),
-            rule,
-            ("sweep",),
-            "",
-            "fixed time",
-            lambda r, x: (
+            claim="Reaching phase (L91-L97): the time to s = 0 is bounded independently of s(0)",
+            source="L97",
+            measure=slope("reach"),
+            rule=rule,
+            needs=("sweep",),
+            unit="",
+            published="fixed time",
+            note=lambda r, x: (
                 f"slope {x:.3g}; reaching times of s' = -k1 s - k2 sig^mu1 s - k3 sig^mu2 s "
                 "from |s(0)| = 1e-6 .. 1e6 (verify_bound, R^6)"
             ),
-            grows("reach"),
+            breaks=grows("reach"),
         ),
         Check(
-            "Total time (theorem, L83, L101): the settling of e1 is bounded independently of e1(0)",
-            "L83, L101",
-            slope("settle"),
-            rule,
-            ("sweep",),
-            "",
-            "T_total a fixed constant",
-            lambda r, x: (
+            claim="Total time (theorem, L83, L101): "
+            "the settling of e1 is bounded independently of e1(0)",
+            source="L83, L101",
+            measure=slope("settle"),
+            rule=rule,
+            needs=("sweep",),
+            unit="",
+            published="T_total a fixed constant",
+            note=lambda r, x: (
                 f"slope {x:.3g} of the time into {SWEEP_BAND:g} m from e1(0) = 1 cm .. 100 m "
                 "(e2(0) = 0, exact error dynamics): the sliding phase (Lemma 2) is finite-time "
                 "only; its time grows like |e1(0)|^((1 - alpha1)/2) = |e1(0)|^0.25"
             ),
-            grows("settle"),
+            breaks=grows("settle"),
         ),
     ]
 
@@ -830,7 +834,7 @@ def figure_sweep(sweep: xr.Dataset, path: Path) -> Path:
 
 
 # ----------------------------------------------------------------------------- reproduce
-def gather(runs: RunProvider, rdir: Path) -> tuple[dict[str, Any], dict[str, Any]]:
+def gather(runs: RunSource, rdir: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     """Every run the checks read (simulated, resumed or replayed by ``runs``): RUNS, the
     three ICs split out of ``ics``, and ``sweep``; and the reaching verify_bound result."""
     got: dict[str, Any] = {
@@ -843,10 +847,10 @@ def gather(runs: RunProvider, rdir: Path) -> tuple[dict[str, Any], dict[str, Any
     return got, reach_res
 
 
-def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int = 0) -> Summary:
+def reproduce(out_dir: Path, runs: RunSource | None = None, claims_trials: int = 0) -> Summary:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    runs = runs or RunProvider("uvms")
+    runs = runs or RunSource("uvms")
     if claims_trials <= 0:
         runs.progress.total = N_BASE
     rdir = out / "runs"
@@ -1020,4 +1024,4 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
         )
     )
     doc.write(out)
-    return Summary(PAPER, claims, out, claims_trials)
+    return Summary(paper=PAPER, claims=claims, out_dir=out, claims_trials=claims_trials)
