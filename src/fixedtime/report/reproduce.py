@@ -1,29 +1,26 @@
-"""Paper reproductions by key: each regenerates figures and tables and checks claims."""
+"""Paper reproductions by key: each regenerates figures and tables and checks claims.
+
+The papers are registered (:mod:`fixedtime.report.registry`); a paper that is a
+:class:`~fixedtime.report.paper.Paper` runs through the one driver
+:func:`fixedtime.report.paper.reproduce`.
+"""
 
 from __future__ import annotations
 
-import importlib
 import json
 import os
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from fixedtime.report import registry as _registry
 from fixedtime.report.claims import Summary
 
-# paper key -> module with `reproduce(out_dir: Path, runs: RunSource | None) -> Summary` and
-# `N_RUNS` (runs per reproduction)
-_MODULES = {
-    "arm-admittance": "fixedtime.report.arm_admittance",
-    "formation": "fixedtime.report.formation",
-    "quadrotor": "fixedtime.report.quadrotor",
-    "space-manipulator": "fixedtime.report.space_manipulator",
-    "uvms": "fixedtime.report.uvms",
-}
-REPRODUCTIONS: dict[str, str] = dict(_MODULES)
+# paper key -> the module that reproduces it: papers are registered (report/registry.py)
+REPRODUCTIONS: dict[str, str] = _registry.REPRODUCTIONS
 
 
 class ReproductionInterrupted(KeyboardInterrupt):
@@ -54,10 +51,11 @@ def reproduce_paper(
     ``bar``: progress as a bar or as lines (default: a bar on a terminal)."""
     from fixedtime.progress import Progress
     from fixedtime.report.index import write_summary
+    from fixedtime.report.paper import reproduce
     from fixedtime.report.runs import RunSource
     from fixedtime.report.spread import CLAIMS_TRIALS
 
-    module = importlib.import_module(REPRODUCTIONS[key])
+    paper, module = _registry.load_paper(key)
     out = Path(out_dir)
     if claims_trials is None:
         saved = out / "summary.json"
@@ -66,10 +64,14 @@ def reproduce_paper(
     if claims_trials < 0:
         raise ValueError(f"claims_trials must be >= 0, got {claims_trials}")
     t0 = time.perf_counter()
-    with Progress(key, total=module.N_RUNS, enabled=progress, bar=bar) as shown:
+    total = paper.n_runs(claims_trials) if paper is not None else module.N_RUNS
+    with Progress(key, total=total, enabled=progress, bar=bar) as shown:
         runs = RunSource(key, mode, shown)  # type: ignore[arg-type]
         try:
-            summary: Summary = module.reproduce(out, runs, claims_trials=claims_trials)
+            if paper is not None:
+                summary = reproduce(paper, out, runs, claims_trials)
+            else:
+                summary = module.reproduce(out, runs, claims_trials=claims_trials)
             wall = time.perf_counter() - t0
             runs.stage("reporting", "summary.json, bound checks")
             write_summary(out, key, summary, wall, mode)
@@ -79,16 +81,10 @@ def reproduce_paper(
     return summary
 
 
-# Cold wall time of each reproduction, two papers at a time on the 2-core reference
-# machine (docs/benchmarks.md, "Session 10"): papers in parallel start with the longest, so
-# that the processes finish close together (longest processing time first).
-COLD_WALL_S = {
-    "space-manipulator": 260.0,
-    "quadrotor": 254.0,
-    "uvms": 197.0,
-    "formation": 127.0,
-    "arm-admittance": 75.0,
-}
+# Cold wall time of each reproduction (what each paper declares): papers in parallel start
+# with the longest, so that the processes finish close together (longest processing time
+# first).
+COLD_WALL_S: Mapping[str, float] = _registry.ColdWalls()
 
 
 def _worker(inbox: Any, results: Any) -> None:

@@ -1,0 +1,193 @@
+"""The paper driver: a Paper's runs, checks, figures, tables and template give claims.csv,
+the tables' CSVs, the figures and a report whose sentences follow the verdicts."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import pytest  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from fixedtime.progress import Progress  # noqa: E402
+from fixedtime.report import registry  # noqa: E402
+from fixedtime.report.claims import Check, TrialRun, at_most  # noqa: E402
+from fixedtime.report.document import Document  # noqa: E402
+from fixedtime.report.paper import Paper, PaperRun, Table, add_block, reproduce  # noqa: E402
+from fixedtime.report.signals import (  # noqa: E402
+    delayed,
+    first_time,
+    interp_time,
+    ratio,
+    stretched,
+    windowed,
+)
+
+TEMPLATE = """\
+A paper about a decaying error.
+
+## Claims
+
+{{ table('claims') }}
+
+{% if claims['The error settles within 1 s'].holds %}
+The error settles within {{ '%.2f'|format(claims['The error settles within 1 s'].ours) }} s,
+as the paper says.
+{% else %}
+The error does not settle within 1 s: it takes
+{{ '%.2f'|format(claims['The error settles within 1 s'].ours) }} s.
+{% endif %}
+
+![The error](error.png)
+
+{{ table('peaks') }}
+
+## Runs
+
+{% for name, run in runs.items() %}
+- {{ name }}: {{ run.values['rate'] }} 1/s
+{% endfor %}
+"""
+
+
+class FakeSource:
+    """A RunSource that makes runs instead of simulating: e(t) = exp(-rate t)."""
+
+    def __init__(self, rate: float) -> None:
+        self.rate = rate
+        self.progress = Progress("fake", enabled=False)
+        self.asked: list[tuple[str, str, Path]] = []
+
+    def stage(self, name: str, detail: str = "") -> None:
+        pass
+
+    def run(self, scenario: str, controller: str, overrides: Any, out_dir: Path) -> TrialRun:
+        self.asked.append((scenario, controller, out_dir))
+        t = np.linspace(0.0, 3.0, 301)
+        e = xr.DataArray(np.exp(-self.rate * t), dims="time", coords={"time": t})
+        return TrialRun(xr.Dataset({"e": e}), {"rate": self.rate})
+
+
+def settle(runs: Any) -> float:
+    run = runs["decay"]
+    return first_time(np.abs(run.dataset.e.values) <= 0.05, run.dataset.time.values)
+
+
+def checks(values: Any) -> list[Check]:
+    return [
+        Check(
+            claim="The error settles within 1 s",
+            source="Sec. 1",
+            measure=settle,
+            rule=at_most(1.0, "within 1 s"),
+            needs=("decay",),
+            unit="s",
+            breaks=lambda r: {**r, "decay": stretched(r["decay"], "e", 10.0)},
+        )
+    ]
+
+
+def figure(r: Any) -> plt.Figure:
+    fig, ax = plt.subplots()
+    ax.plot(r.runs["decay"].dataset.time, r.runs["decay"].dataset.e)
+    return fig
+
+
+def paper(templates: Path) -> Paper:
+    (templates / "tiny.md.j2").write_text(TEMPLATE)
+    return Paper(
+        key="tiny",
+        paper="tiny-paper",
+        title="Reproduction: a tiny paper",
+        runs={"decay": PaperRun(scenario="tiny/decay", controller="none", directory="decay")},
+        checks=checks,
+        template="tiny.md.j2",
+        templates=templates,
+        figures={"error.png": figure},
+        tables=[
+            Table(
+                key="peaks",
+                build=lambda r: pd.DataFrame({"peak": [float(r.runs["decay"].dataset.e.max())]}),
+                csv="peaks.csv",
+            )
+        ],
+    )
+
+
+@pytest.mark.parametrize("rate, holds", [(6.0, True), (1.0, False)])
+def test_the_prose_follows_the_verdict(tmp_path: Path, rate: float, holds: bool) -> None:
+    p = paper(tmp_path)
+    source = FakeSource(rate)
+    summary = reproduce(p, tmp_path / "out", source, claims_trials=0)
+    out = tmp_path / "out"
+    assert source.asked == [("tiny/decay", "none", out / "runs" / "decay")]
+    assert summary.claims[0].holds is holds and summary.paper == "tiny-paper"
+    claims = pd.read_csv(out / "claims.csv")
+    assert list(claims["holds"]) == ["yes" if holds else "NO"]
+    assert pd.read_csv(out / "peaks.csv")["peak"].iloc[0] == pytest.approx(1.0)
+    assert (out / "error.png").exists() and (out / "report.html").exists()
+    md = (out / "report.md").read_text()
+    assert md.startswith("# Reproduction: a tiny paper\n")
+    said = "as the paper says" in md
+    assert said is holds and ("does not settle within 1 s" in md) is not holds
+    assert "| peak |" in md and "![The error](error.png)" in md
+    assert f"- decay: {rate} 1/s" in md
+    # a sentence wrapped over lines in the template is one paragraph
+    line = next(ln for ln in md.splitlines() if "settle" in ln and "|" not in ln)
+    assert line.endswith("as the paper says.") if holds else line.endswith(" s.")
+
+
+def test_an_unknown_table_or_claim_in_the_template_is_an_error(tmp_path: Path) -> None:
+    with pytest.raises(KeyError, match="nothing"):
+        add_block(Document("t"), "[[table nothing]]", {}, {})
+    p = paper(tmp_path)
+    (tmp_path / "tiny.md.j2").write_text("{{ claims['not a claim'].holds }}\n")
+    import jinja2
+
+    with pytest.raises(jinja2.UndefinedError):
+        reproduce(p, tmp_path / "out", FakeSource(6.0))
+
+
+def test_blocks_become_headings_bullets_images_and_paragraphs() -> None:
+    doc = Document("t")
+    for block in ("### A heading", "- one\n- two\n  continued", "![cap](f.png)", "a\nb"):
+        add_block(doc, block, {}, {})
+    assert doc.blocks == [
+        ("h", (3, "A heading")),
+        ("ul", ["one", "two continued"]),
+        ("img", ("f.png", "cap")),
+        ("p", "a b"),
+    ]
+
+
+def test_a_paper_registers_by_key_and_declares_its_wall_time(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.setattr(registry, "PAPERS", {})
+    monkeypatch.setattr(registry, "REPRODUCTIONS", {})
+    p = registry.register_paper(paper(tmp_path))
+    assert registry.PAPERS["tiny"] is p and registry.REPRODUCTIONS["tiny"] == __name__
+    assert registry.cold_wall_s("tiny") == 0.0
+    assert p.n_runs(0) == 1 and p.n_runs(8) == 1  # no spread runs
+
+
+def test_builtin_papers_are_found_by_their_templates() -> None:
+    for path in registry.TEMPLATES.glob("*.md.j2"):
+        key = path.name.removesuffix(".md.j2")
+        assert registry.REPRODUCTIONS[key] == f"fixedtime.report.{key.replace('-', '_')}"
+
+
+def test_shared_perturbations() -> None:
+    t = np.linspace(0.0, 1.0, 11)
+    run = TrialRun(xr.Dataset({"x": ("time", t.copy())}, coords={"time": t}), {})
+    assert np.allclose(stretched(run, "x", 2.0).dataset.x.values, t / 2)
+    assert np.allclose(delayed(run, "x", 0.5).dataset.x.values, np.clip(t - 0.5, 0, None))
+    assert np.allclose(interp_time(run, "x", t + 0.05), np.clip(t + 0.05, None, 1.0))
+    w = windowed(run, "x", 0.2, 0.4, lambda v: v + 1).dataset.x.values
+    assert np.allclose(w - t, [0, 0, 1, 1, 1, 0, 0, 0, 0, 0, 0])
+    assert first_time(t >= 0.5, t) == 0.5 and np.isnan(first_time(t < 0.5, t))
+    assert ratio(1.0, 2.0) == 0.5 and np.isnan(ratio(1.0, 0.0))
