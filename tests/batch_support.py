@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from fixedtime import batch as mc
-from fixedtime.batch.plans import _load_plugins
+from fixedtime.batch.trials import load_plugins_once
 from results_support import same_values
 
 FIG2 = "arm-admittance/fig2"
@@ -45,7 +45,7 @@ def write_plugin(tmp_path_factory) -> str:
     """PLUGIN written to a file and loaded; its absolute path (workers load it again)."""
     path = tmp_path_factory.mktemp("plugin") / "mc_scenarios.py"
     path.write_text(PLUGIN)
-    _load_plugins([str(path.resolve())])
+    load_plugins_once([str(path.resolve())])
     return str(path.resolve())
 
 

@@ -11,8 +11,8 @@ import numpy as np
 
 from batch_support import FIG2, SHORT
 from fixedtime.batch.ahead import _first_lanes
-from fixedtime.batch.plans import monte_carlo_args, prepare_trial
 from fixedtime.batch.store import MANIFEST, wait_for_layout
+from fixedtime.batch.trials import monte_carlo_args, prepare_trial
 from fixedtime.sim import loop as sim_loop
 
 

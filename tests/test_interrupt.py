@@ -17,7 +17,7 @@ import pytest
 
 from batch_support import PLUGIN, SYNC, arrays, assert_same_arrays
 from fixedtime import batch as mc
-from fixedtime.batch.plans import _load_plugins
+from fixedtime.batch.trials import load_plugins_once
 
 FIG2 = "arm-admittance/fig2"
 CLI = [sys.executable, "-c", "from fixedtime.cli import app; app()"]
@@ -131,7 +131,7 @@ def _mc_args(plugin: Path, out: Path, scheduler: list[str]) -> list[str]:
 def plugin(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("plugin") / "mc_scenarios.py"
     path.write_text(PLUGIN)
-    _load_plugins([str(path.resolve())])
+    load_plugins_once([str(path.resolve())])
     return path.resolve()
 
 

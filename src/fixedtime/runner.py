@@ -6,7 +6,7 @@ versions) before the simulation; ``timeseries.nc`` as soon as it ends; then
 status. A diverged trial is reported loudly and everything computed is kept.
 
 A run whose log would not fit in memory is refused before anything is written (see
-:mod:`fixedtime.plan`). Ctrl-C (KeyboardInterrupt) is honoured even inside a compiled
+:mod:`fixedtime.costs`). Ctrl-C (KeyboardInterrupt) is honoured even inside a compiled
 simulation (it runs in a worker thread the main thread waits on): ``run.json`` is
 rewritten with status "interrupted", the stage and the time, and the interrupt is
 re-raised for the caller to exit with 130.
@@ -35,7 +35,7 @@ import xarray as xr
 
 import fixedtime
 from fixedtime.analysis.metrics import metrics_table
-from fixedtime.plan import check_memory, plan_run
+from fixedtime.costs import check_memory, plan_run
 from fixedtime.scenarios.registry import Experiment, Scenario, prepare
 from fixedtime.sim.loop import simulate, simulate_batch
 from fixedtime.sim.results import git_commit, save_netcdf, to_dataset, to_jsonable

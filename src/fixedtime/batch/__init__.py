@@ -3,7 +3,7 @@
 ``batch`` sits above ``scenarios`` and drives them (``analysis`` and ``report`` read the
 results). The modules, bottom up:
 
-* :mod:`~fixedtime.batch.plans`: the arguments of a run and the plan of its trials (seeded
+* :mod:`~fixedtime.batch.trials`: the arguments of a run and the plan of its trials (seeded
   draws, grid points, one ``SimConfig``);
 * :mod:`~fixedtime.batch.simulate`: a set of trials simulated in ``vmap`` lanes of a fixed
   width, derived and measured;
@@ -12,7 +12,7 @@ results). The modules, bottom up:
 * :mod:`~fixedtime.batch.executors`: the chunk task and where it runs (this process, a
   pinned Dask LocalCluster, a scheduler address);
 * :mod:`~fixedtime.batch.montecarlo`: :func:`run_montecarlo`, :func:`run_sweep`,
-  :func:`replay_trial` and :func:`plan`, which create or resume ``DIR`` and run it.
+  :func:`replay_trial` and :func:`estimate_cost`, which create or resume ``DIR`` and run it.
 
 The per-trial statistics (:func:`~fixedtime.analysis.trials.summarize`) are pure
 functions of results and live in :mod:`fixedtime.analysis.trials`.
@@ -25,12 +25,20 @@ from fixedtime.batch.montecarlo import (
     ERRORED,
     MonteCarloInterrupted,
     MonteCarloResult,
-    plan,
+    estimate_cost,
     replay_trial,
     run_montecarlo,
     run_sweep,
 )
-from fixedtime.batch.plans import (
+from fixedtime.batch.store import (
+    FORMAT,
+    MANIFEST,
+    STORE,
+    check_arguments,
+    load_manifest,
+    open_trials,
+)
+from fixedtime.batch.trials import (
     BATCH,
     MODELS,
     MonteCarloArgs,
@@ -40,14 +48,6 @@ from fixedtime.batch.plans import (
     prepare_trial,
     sampler_of,
     trial_sample,
-)
-from fixedtime.batch.store import (
-    FORMAT,
-    MANIFEST,
-    STORE,
-    check_arguments,
-    load_manifest,
-    open_trials,
 )
 
 __all__ = [
@@ -66,7 +66,7 @@ __all__ = [
     "load_manifest",
     "monte_carlo_args",
     "open_trials",
-    "plan",
+    "estimate_cost",
     "prepare_trial",
     "replay_trial",
     "run_montecarlo",

@@ -30,9 +30,9 @@ from typing import Any
 
 import numpy as np
 
-from fixedtime.batch.plans import prepare_trial
 from fixedtime.batch.simulate import stacked_lanes
 from fixedtime.batch.store import WAIT_S, wait_for_file
+from fixedtime.batch.trials import prepare_trial
 from fixedtime.sim.loop import adopt_program, compile_batch, has_program, has_stored_batch
 from fixedtime.sim.programs import read_program, write_program
 

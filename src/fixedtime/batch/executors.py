@@ -23,9 +23,9 @@ import pandas as pd
 import xarray as xr
 
 from fixedtime.batch.ahead import load_ahead, worker_env
-from fixedtime.batch.plans import MonteCarloArgs, _load_plugins, check_config, prepare_trial
 from fixedtime.batch.simulate import chunk_metrics, derived_trials, trials_dataset
 from fixedtime.batch.store import WAIT_S, wait_for_layout, write_chunk_files
+from fixedtime.batch.trials import MonteCarloArgs, check_config, load_plugins_once, prepare_trial
 from fixedtime.runner import interruptible
 from fixedtime.scenarios.registry import resolve
 from fixedtime.sim.loop import SimConfig
@@ -95,7 +95,7 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
     def lap(name: str) -> None:
         stages[name] = round(time.perf_counter() - t0 - sum(stages.values()), 3)
 
-    _load_plugins(task.plugins)
+    load_plugins_once(task.plugins)
     a = task.args
     exps, samples, values_all = [], [], []
     for i in range(task.start, task.stop):
@@ -163,7 +163,7 @@ _QUIET_WORKER = {
 
 
 @contextlib.contextmanager
-def _executor(workers: int, scheduler: str | None) -> Iterator[Executor]:
+def open_executor(workers: int, scheduler: str | None) -> Iterator[Executor]:
     """Yields ``run(tasks)`` iterating (task, result, exception) as tasks finish:
     in-process for ``scheduler="synchronous"``, else on a Dask cluster."""
     if scheduler == "synchronous":

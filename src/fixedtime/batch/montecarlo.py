@@ -4,7 +4,7 @@
 chunks not yet done (:mod:`fixedtime.batch.executors`), records each in the manifest as it
 arrives and, once every chunk has run, assembles ``metrics.csv`` and ``summary.csv``;
 :func:`run_sweep` is the same over a grid; :func:`replay_trial` computes one trial alone
-by the same program, equal to the store's bit for bit; :func:`plan` estimates a run
+by the same program, equal to the store's bit for bit; :func:`estimate_cost` estimates a run
 before it starts.
 """
 
@@ -25,8 +25,24 @@ import xarray as xr
 
 from fixedtime.analysis.trials import summarize
 from fixedtime.batch.ahead import CompileAhead, has_worker_env
-from fixedtime.batch.executors import ChunkTask, Outcome, _executor
-from fixedtime.batch.plans import (
+from fixedtime.batch.executors import ChunkTask, Outcome, open_executor
+from fixedtime.batch.simulate import derived_trials, trials_dataset
+from fixedtime.batch.store import (
+    MANIFEST,
+    STORE,
+    check_arguments,
+    create_store,
+    load_manifest,
+    new_manifest,
+    open_trials,
+    save_manifest,
+    store_template,
+    update_counts,
+    utc_now,
+    write_atomic,
+    write_chunk_files,
+)
+from fixedtime.batch.trials import (
     BATCH,
     MonteCarloArgs,
     check_config,
@@ -34,23 +50,7 @@ from fixedtime.batch.plans import (
     monte_carlo_args,
     prepare_trial,
 )
-from fixedtime.batch.simulate import derived_trials, trials_dataset
-from fixedtime.batch.store import (
-    MANIFEST,
-    STORE,
-    _now,
-    _template,
-    check_arguments,
-    create_store,
-    load_manifest,
-    new_manifest,
-    open_trials,
-    save_manifest,
-    update_counts,
-    write_atomic,
-    write_chunk_files,
-)
-from fixedtime.plan import MemoryLimitError, Plan, check_memory, plan_montecarlo
+from fixedtime.costs import MemoryLimitError, Plan, check_memory, plan_montecarlo
 from fixedtime.progress import Progress
 from fixedtime.runner import RunResult, exit_summary, scenario_metrics, versions
 from fixedtime.scenarios.registry import Experiment, Scenario, get_scenario, prepare
@@ -141,7 +141,8 @@ def _start(out: Path, args: MonteCarloArgs) -> tuple[dict, SimConfig, Callable[[
 
     def create() -> None:
         out.mkdir(parents=True, exist_ok=True)
-        create_store(out / STORE, _template(nominal, scenario, values, args.batch), args, attrs)
+        template = store_template(nominal, scenario, values, args.batch)
+        create_store(out / STORE, template, args, attrs)
         (out / "metrics.d").mkdir(exist_ok=True)
         save_manifest(out, manifest)
 
@@ -167,15 +168,16 @@ class MonteCarloInterrupted(KeyboardInterrupt):
         self.out_dir, self.done, self.total = out_dir, done, total
 
 
-def plan(
+def estimate_cost(
     args: MonteCarloArgs,
     out_dir: str | Path | None = None,
     workers: int = 2,
     scheduler: str | None = None,
     timed: bool = True,
 ) -> Plan:
-    """The plan of the run from trial 0 (its draw, or the grid's first point), counting
-    only the chunks ``out_dir``'s manifest does not already hold."""
+    """The cost estimate (:class:`~fixedtime.costs.Plan`: steps, memory, disk, time) of the
+    run from trial 0 (its draw, or the grid's first point), counting only the chunks
+    ``out_dir``'s manifest does not already hold."""
     t0 = time.perf_counter()
     scenario, values, exp0, _ = prepare_trial(
         args.scenario, args.controller, args.overrides, args.seed, 0, args.grid, args.model
@@ -233,7 +235,7 @@ def run_montecarlo(
     ``scheduler``: None starts a ``LocalCluster`` of ``workers`` processes (one thread
     each); an address uses that cluster; ``"synchronous"`` runs in this process without
     Dask. ``max_chunks`` stops after that many chunks (an interrupted run, for tests).
-    ``check`` refuses a run whose chunks would not fit in memory (see :func:`plan`).
+    ``check`` refuses a run whose chunks would not fit in memory (see :func:`estimate_cost`).
     Ctrl-C raises :class:`MonteCarloInterrupted` once the cluster is shut down and the
     manifest (consistent: only chunks on disk are marked done) records the session.
     """
@@ -295,11 +297,11 @@ def _run(
         tasks = [
             ChunkTask(args, i, *args.bounds(i), config, abs_plugins, shared, flag) for i in todo
         ]
-        with _executor(workers, scheduler) as run:
+        with open_executor(workers, scheduler) as run:
             if checked is not None:
                 checked.result()
             manifest["sessions"].append(
-                {"started": _now(), "workers": workers, "scheduler": scheduler or "LocalCluster"}
+                {"started": utc_now(), "workers": workers, "scheduler": scheduler or "LocalCluster"}
             )
             if create is None:
                 (out / "metrics.d").mkdir(exist_ok=True)
@@ -316,11 +318,11 @@ def _run(
                 metrics, summary = _finish(out, manifest, args)
             except KeyboardInterrupt as exc:
                 if create is None:  # DIR is on disk
-                    manifest["sessions"][-1] |= {"ended": _now(), "exit": "interrupted"}
+                    manifest["sessions"][-1] |= {"ended": utc_now(), "exit": "interrupted"}
                     save_manifest(out, manifest)
                 done = len(manifest["chunks_done"])
                 raise MonteCarloInterrupted(out, done, args.n_chunks) from exc
-    manifest["sessions"][-1] |= {"ended": _now(), "exit": manifest["status"]}
+    manifest["sessions"][-1] |= {"ended": utc_now(), "exit": manifest["status"]}
     save_manifest(out, manifest)
     return MonteCarloResult(out, manifest, metrics, summary)
 
@@ -328,13 +330,13 @@ def _run(
 def _check_memory(
     args: MonteCarloArgs, workers: int, scheduler: str | None, ahead: CompileAhead | None
 ) -> None:
-    """Refuse a run whose chunks would not fit in memory (:func:`plan`); a trial 0 that
+    """Refuse a run whose chunks would not fit in memory (:func:`estimate_cost`); a trial 0 that
     cannot be built is left to its chunk (errored). Traced after the compile-ahead's
     program, whose compile the workers wait for."""
     if ahead is not None:
         ahead.traced.wait()
     try:
-        check_memory(plan(args, None, workers, scheduler, timed=False))
+        check_memory(estimate_cost(args, None, workers, scheduler, timed=False))
     except MemoryLimitError:
         raise
     except ValueError:

@@ -20,7 +20,7 @@ import pandas as pd
 import xarray as xr
 
 from fixedtime.analysis.trials import wide_metrics
-from fixedtime.batch.plans import BATCH, lanes
+from fixedtime.batch.trials import BATCH, lanes
 from fixedtime.core.pytree import stack
 from fixedtime.runner import scenario_metrics
 from fixedtime.scenarios.registry import Experiment, Scenario
@@ -31,7 +31,7 @@ from fixedtime.sim.results import to_dataset, to_jsonable
 def stacked_lanes(
     loops: Sequence[ClosedLoop], x0s: Sequence[np.ndarray], start: int, batch: int
 ) -> tuple[ClosedLoop, np.ndarray, int]:
-    """The ``batch`` lanes from ``start`` (padded, see :func:`~fixedtime.batch.plans.lanes`)
+    """The ``batch`` lanes from ``start`` (padded, see :func:`~fixedtime.batch.trials.lanes`)
     as one stacked loop and an (batch, n_states) array, and how many lanes are real."""
     lp, n = lanes(loops, start, batch)
     xs, _ = lanes(x0s, start, batch)
@@ -60,7 +60,8 @@ def simulate_lanes(
     )
 
 
-def _drop_parameters(ds: xr.Dataset) -> xr.Dataset:
+def drop_parameters(ds: xr.Dataset) -> xr.Dataset:
+    """``ds`` without its ``parameters`` attribute (per trial, the samples hold them)."""
     ds.attrs.pop("parameters", None)  # per-trial: the samples are stored instead
     return ds
 
@@ -74,7 +75,7 @@ def trials_dataset(
     """Simulate trials (one SimConfig) into a Dataset with global ``trial`` labels."""
     cfg = exps[0].config
     out = simulate_lanes([e.loop for e in exps], [e.x0 for e in exps], cfg, batch)
-    ds = _drop_parameters(to_dataset(out, exps[0].loop, cfg, None, batched=True))
+    ds = drop_parameters(to_dataset(out, exps[0].loop, cfg, None, batched=True))
     ds = ds.assign_coords(trial=np.asarray(trials, dtype=np.int64))
     ds["sample"] = ("trial", np.array([json.dumps(to_jsonable(s)) for s in samples], object))
     return ds

@@ -27,9 +27,9 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from fixedtime.batch.plans import MonteCarloArgs
-from fixedtime.batch.simulate import _drop_parameters, derived_trials
-from fixedtime.plan import zero_output
+from fixedtime.batch.simulate import derived_trials, drop_parameters
+from fixedtime.batch.trials import MonteCarloArgs
+from fixedtime.costs import zero_output
 from fixedtime.runner import versions
 from fixedtime.scenarios.registry import Experiment, Scenario
 from fixedtime.settings import SettingError
@@ -90,7 +90,7 @@ def wait_for_file(path: Path, timeout: float) -> bool:
 # ----------------------------------------------------------------------------- the store
 
 
-def _template(
+def store_template(
     exp: Experiment, scenario: Scenario, values: Mapping[str, Any], batch: int
 ) -> xr.Dataset:
     """A one-trial Dataset with the shapes, coords and units of every signal (shapes from
@@ -99,7 +99,7 @@ def _template(
     out = zero_output(exp.loop, exp.x0, exp.config, exp.config)  # the plan's trace, cached
     ds = to_dataset(out, exp.loop, exp.config, None, batched=True)
     ds["sample"] = ("trial", np.array(["{}"], object))
-    return _drop_parameters(derived_trials(scenario, ds, [values], batch))
+    return drop_parameters(derived_trials(scenario, ds, [values], batch))
 
 
 def _objects(var: xr.Variable) -> xr.Variable:
@@ -164,7 +164,8 @@ def open_trials(out_dir: str | Path) -> xr.Dataset:
 # ----------------------------------------------------------------------------- manifest
 
 
-def _now() -> str:
+def utc_now() -> str:
+    """The current UTC time in ISO 8601, to the second (the manifest's timestamps)."""
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
@@ -185,7 +186,7 @@ def new_manifest(args: MonteCarloArgs, scenario: Scenario, config: SimConfig) ->
         else "the scenario has no sampler: every trial is identical",
         "sim_config": to_jsonable(config),
         "versions": versions(),
-        "created": _now(),
+        "created": utc_now(),
         "sessions": [],
         "status": "running",
         "chunks": {},

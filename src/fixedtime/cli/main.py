@@ -127,7 +127,7 @@ def _interrupted(what: str, where: Path, resume: str) -> None:
 
 
 def _print_plan(plan, as_json: bool) -> None:
-    from fixedtime.plan import dumps
+    from fixedtime.costs import dumps
 
     typer.echo(dumps(plan) if as_json else plan.text())
 
@@ -152,7 +152,7 @@ def run(
     scenario = _guard(get_scenario, scenario_id)
     name = controller or scenario.default_controller
     if dry_run:
-        from fixedtime.plan import plan_run
+        from fixedtime.costs import plan_run
         from fixedtime.scenarios.registry import prepare
 
         sc, name, values, exp = _guard(prepare, scenario_id, name, overrides)

@@ -59,9 +59,9 @@ def _interrupted(exc: KeyboardInterrupt, command: str, out: Path) -> None:
 
 
 def _dry_run(mc, args, out: Path, workers: int, scheduler: str | None, as_json: bool) -> None:
-    from fixedtime.plan import dumps
+    from fixedtime.costs import dumps
 
-    plan = mc.plan(args, out, workers, scheduler)
+    plan = mc.estimate_cost(args, out, workers, scheduler)
     typer.echo(dumps(plan) if as_json else plan.text())
 
 

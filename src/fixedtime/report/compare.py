@@ -8,7 +8,7 @@ from typing import Any
 
 import pandas as pd
 
-from fixedtime.plan import Plan, check_memory, plan_compare, plan_run
+from fixedtime.costs import Plan, check_memory, plan_compare, plan_run
 from fixedtime.progress import Progress
 from fixedtime.report.figures import plot_run
 from fixedtime.runner import RunResult, run

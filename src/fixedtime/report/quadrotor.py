@@ -48,7 +48,7 @@ from fixedtime.runner import RunResult  # noqa: E402
 from fixedtime.scenarios.quadrotor import (  # noqa: E402
     BS_MATCHED,
     RAD2_TO_DEG2,
-    _model_params,
+    model_params,
     position_settling,
 )
 
@@ -915,7 +915,7 @@ def reproduce(out_dir: Path, runs: RunProvider | None = None, claims_trials: int
     t3 = {c: runs.run("quadrotor/table3", c, {}, rdir / "table3" / c) for c in ALL_CONTROLLERS}
     t4 = {c: runs.run("quadrotor/table4", c, {}, rdir / "table4" / c) for c in ALL_CONTROLLERS}
     v3 = t3["ftdob-nftbs"].values
-    model = _model_params(v3)
+    model = model_params(v3)
     limits = model.input_limit
     E = (float(v3["failure_E"]), float(v3["failure_time"]))
     rows = [rate_row("200 Hz, implicit (default)", t3["ftdob-nftbs"])]

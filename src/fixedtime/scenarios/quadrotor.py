@@ -316,13 +316,13 @@ def _plant_params(v: Mapping[str, Any]) -> QuadrotorParams:
     )
 
 
-def _model_params(v: Mapping[str, Any]) -> QuadrotorParams:
+def model_params(v: Mapping[str, Any]) -> QuadrotorParams:
     """What the controllers know: the nominal vehicle (Assumption 3)."""
     return _plant_params({**v, "mass_scale": 1.0, "inertia_scale": 1.0})
 
 
 def _context(v: Mapping[str, Any]) -> dict[str, Any]:
-    return {"model": _model_params(v), "control_dt": float(v["control_dt"])}
+    return {"model": model_params(v), "control_dt": float(v["control_dt"])}
 
 
 def _disturbance(v: Mapping[str, Any]) -> QuadrotorFig3Disturbance:
@@ -533,7 +533,7 @@ def with_inputs_and_truth(ds: Any, v: Mapping[str, Any]) -> Any:
     if "u_bar_eta" not in ds:
         return out
     d_eta, d_rho = total_disturbances_from_log(
-        {k: ds[k].values for k in _TRUTH_INPUTS}, _plant_params(v), _model_params(v)
+        {k: ds[k].values for k in _TRUTH_INPUTS}, _plant_params(v), model_params(v)
     )
     lead = ds["position"].dims[:-1]
     return _with_truth(out, lead, np.asarray(d_eta), np.asarray(d_rho))
@@ -549,7 +549,7 @@ def with_inputs_and_truth_trials(ds: Any, values: Sequence[Mapping[str, Any]]) -
     logs = {k: ds[k].transpose("trial", ...).values for k in _TRUTH_INPUTS}
     parts = [
         total_disturbances_from_log(
-            {k: a[j] for k, a in logs.items()}, _plant_params(v), _model_params(v)
+            {k: a[j] for k, a in logs.items()}, _plant_params(v), model_params(v)
         )
         for j, v in enumerate(values)
     ]

@@ -319,7 +319,7 @@ def probe(
 
 # ----------------------------------------------------------------------------- plans
 
-# measured peak resident memory of a run over its float64 log (see tests/test_plan.py):
+# measured peak resident memory of a run over its float64 log (see tests/test_costs.py):
 # XLA's stacked scan output plus the concatenated result it returns
 ASSEMBLY_FACTOR = 2.0
 RUN_SHRINK = ("t_final", "output_dt")

@@ -76,7 +76,8 @@ class MonteCarloArgs:
 _LOADED_PLUGINS: set[str] = set()
 
 
-def _load_plugins(paths: Sequence[str]) -> None:
+def load_plugins_once(paths: Sequence[str]) -> None:
+    """Load each plugin file of ``paths`` once per process (a worker runs many chunks)."""
     for p in paths:
         if p not in _LOADED_PLUGINS:
             load_plugin(p)
@@ -102,7 +103,7 @@ def monte_carlo_args(
     if n_trials < 1 or chunk < 1 or batch < 1 or workers < 1:
         raise SettingError("trials, chunk, batch and workers must all be >= 1")
     for p in plugins:
-        _load_plugins([str(Path(p).resolve())])
+        load_plugins_once([str(Path(p).resolve())])
     scenario = get_scenario(scenario_id)
     grid = {k: tuple(v) for k, v in (grid or {}).items()}
     if grid:

@@ -1,4 +1,4 @@
-"""batch.plans: grid points, seeded draws (a key the user set is not drawn), trials without
+"""batch.trials: grid points, seeded draws (a key the user set is not drawn), trials without
 a sampler, and the refusal of a sampler that changes the time grid."""
 
 from __future__ import annotations

@@ -1,5 +1,6 @@
-"""The plan of a run (--dry-run): counts equal the SimConfig's, the estimated log equals the
-bytes a short run produces, an oversized run is refused before anything is written."""
+"""The cost estimate of a run (--dry-run): counts equal the SimConfig's, the estimated log
+equals the bytes a short run produces, an oversized run is refused before anything is
+written."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from fixedtime import plan as P
+from fixedtime import costs as P
 from fixedtime.cli import app
 from fixedtime.runner import run
 from fixedtime.scenarios.registry import load_builtin, prepare
@@ -150,7 +151,7 @@ def test_montecarlo_plan_matches_the_store_and_counts_pending(tmp_path):
     out = tmp_path / "mc"
     kw = dict(chunk=2, batch=2, overrides=SHORT)
     mc.run_montecarlo(FIG2, 4, out_dir=out, scheduler="synchronous", progress=False, **kw)
-    plan = mc.plan(mc.monte_carlo_args(FIG2, 4, **kw), out, timed=False)
+    plan = mc.estimate_cost(mc.monte_carlo_args(FIG2, 4, **kw), out, timed=False)
     assert plan.trials == 4 and plan.output_samples == 31
     assert "0 chunk(s)" in plan.notes[0]  # every chunk is done: nothing pending
     store = mc.open_trials(out)
