@@ -7,6 +7,9 @@ Prints, measured in one run on this machine:
     (the baseline: what a step-by-step simulator pays in dispatch).
 
     .venv/bin/python benchmarks/bench_arm.py [--trials 1000] [--controller nsft]
+        [--results DIR]
+
+Writes benchmarks/results/arm.json (see benchrecord.py).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import time
 
 import jax
 import numpy as np
+from benchrecord import Record, add_results_option
 
 import fixedtime  # noqa: F401
 from fixedtime.core.pytree import stack
@@ -38,7 +42,9 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=1000)
     ap.add_argument("--controller", default="nsft")
     ap.add_argument("--t-final", type=float, default=20.0)
+    add_results_option(ap)
     args = ap.parse_args()
+    rec = Record("arm", "Arm paper, one closed loop and a batch (`benchmarks/bench_arm.py`)")
     sid = "arm-admittance/fig2"
     over = {"t_final": args.t_final, "output_dt": 0.01}
     _, _, _, exp = prepare(sid, args.controller, over)
@@ -60,7 +66,8 @@ def main() -> None:
     first_b = time.perf_counter() - t0
     many = timed(lambda: simulate_batch(batch, x0s, cfg), repeat=1)
 
-    step = jax.jit(lambda s, t: _continuous_step(exp.loop, cfg, t, t + cfg.dt, s))
+    # a step returns (state, the law's signals at t): the baseline carries the state
+    step = jax.jit(lambda s, t: _continuous_step(exp.loop, cfg, t, t + cfg.dt, s)[0])
     state = initial_state(exp.loop, exp.x0)
     n = round(cfg.t_final / cfg.dt)
     jax.block_until_ready(step(state, 0.0))
@@ -84,6 +91,31 @@ def main() -> None:
         f"{'baseline: Python loop of jitted RK4 steps':<48}{loop_time * 1e3:10.1f} ms"
         f"   ({loop_time / one:.0f}x the scan)"
     )
+    t = f"arm-admittance/fig2, {args.controller}, {args.t_final:g} s at {cfg.dt:g} s (RK4)"
+    rec.figure("one_trial", "one trial, `lax.scan`, after compile", one * 1e3, "ms", table=t)
+    rec.figure("first_call", "one trial, first call (compile included)", first, "s", table=t)
+    rec.figure(
+        "batch_per_trial",
+        f"{args.trials} trials (L perturbed), `vmap`, per trial",
+        many / args.trials * 1e3,
+        "ms",
+        table=t,
+        vs="one_trial",
+    )
+    rec.figure("batch_first_call", f"{args.trials} trials, first call", first_b, "s", table=t)
+    rec.figure(
+        "python_loop",
+        "Python loop calling a jitted RK4 step",
+        loop_time * 1e3,
+        "ms",
+        table=t,
+        vs="one_trial",
+    )
+    rec.write(
+        args.results,
+        {"controller": args.controller, "trials": args.trials, "t_final": args.t_final,
+         "devices": jax.device_count()},
+    )  # fmt: skip
 
 
 if __name__ == "__main__":

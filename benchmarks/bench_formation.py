@@ -1,6 +1,6 @@
-"""Speed of the formation paper's closed loop (issue 11): four followers and the leader on
-SE(3), 150 s at a 10 ms control step (plant RK4 at 10 ms), the adaptive fuzzy NFTSM law
-with its 601-sample delay ring buffer.
+"""Speed of the formation paper's closed loop: four followers and the leader on SE(3),
+150 s at a 10 ms control step (plant RK4 at 10 ms), the adaptive fuzzy NFTSM law with its
+delay ring buffer.
 
 Prints, measured in one run on this machine:
   * one 150 s trial as a jitted lax.scan: compile + first run, then the best of 3;
@@ -10,6 +10,9 @@ Prints, measured in one run on this machine:
     time per trial, extrapolated to 256 trials on this machine's devices.
 
     .venv/bin/python benchmarks/bench_formation.py [--trials 16] [--t-final 150]
+        [--results DIR]
+
+Writes benchmarks/results/formation.json (see benchrecord.py).
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import warnings
 import jax
 import jax.numpy as jnp
 import numpy as np
+from benchrecord import Record, add_results_option
 
 import fixedtime  # noqa: F401
 from fixedtime.core.pytree import stack
@@ -50,7 +54,11 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--trials", type=int, default=16)
     ap.add_argument("--t-final", type=float, default=150.0)
+    add_results_option(ap)
     args = ap.parse_args()
+    rec = Record(
+        "formation", "Formation paper, 150 s at a 10 ms step (`benchmarks/bench_formation.py`)"
+    )
     over = {"t_final": args.t_final, "output_dt": 0.5}
     _, _, values, exp = prepare("formation/figs3-6", None, over)
     cfg = exp.config
@@ -99,6 +107,25 @@ def main() -> None:
     print(f"{args.trials} Monte Carlo trials vmapped on {dev} device(s): compile + run "
           f"{first_b:.1f} s, run {batch:.2f} s ({batch / args.trials:.3f} s a trial); "
           f"256 trials ~ {256 * batch / args.trials:.0f} s")  # fmt: skip
+    t = f"formation/figs3-6 and formation/montecarlo, {args.t_final:g} s, {steps} control steps"
+    rec.figure("one_trial_s", "one trial, after compile (best of 3)", one, "s", table=t)
+    rec.figure("per_step_us", "  per control step", one / steps * 1e6, "us", table=t)
+    rec.figure("real_time_factor", "  real-time factor", args.t_final / one, "", table=t)
+    rec.figure("first_call_s", "one trial, first call (compile included)", first, "s", table=t)
+    rec.figure("measure_us", "per step: the plant measurement, alone in a scan", meas, "us",
+               table=t, vs="per_step_us")  # fmt: skip
+    rec.figure("dynamics_us", "per step: the plant dynamics (one RK4 stage), alone", dyn,
+               "us", table=t, vs="per_step_us")  # fmt: skip
+    rec.figure("law_us", "per step: the law and its update, alone", ctl, "us", table=t,
+               vs="per_step_us")  # fmt: skip
+    rec.figure("batch_per_trial_s", f"{args.trials} Monte Carlo trials, `vmap` on {dev} "
+               "device(s), per trial", batch / args.trials, "s", table=t,
+               vs="one_trial_s")  # fmt: skip
+    rec.figure("batch_first_call_s", f"{args.trials} trials, first call (compile included)",
+               first_b, "s", table=t)  # fmt: skip
+    rec.figure("trials_256_s", "256 trials, extrapolated from the batch", 256 * batch /
+               args.trials, "s", table=t, note="target < 60 s")  # fmt: skip
+    rec.write(args.results, {"trials": args.trials, "t_final": args.t_final, "devices": dev})
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """Monte Carlo throughput: one trial at a time vs vmap batches vs 1 and 2 Dask workers.
 
     python benchmarks/bench_montecarlo.py [--scenario ID] [--trials 1000] [--single 50]
-        [--chunk 64] [--batch 64] [--set KEY=VALUE ...] [--out DIR]
+        [--chunk 64] [--batch 64] [--set KEY=VALUE ...] [--out DIR] [--results DIR]
 
 Measured in the same run, on the same trials (seed 0): (a) ``simulate`` one trial after
 another, (b) the same trials through ``simulate_lanes`` (vmap, ``batch`` lanes) in this
@@ -12,9 +12,9 @@ LocalCluster of 1 and of 2 workers, each in a fresh driver process, with the pea
 memory of driver + nannies + workers (psutil, summed over the process tree, sampled every
 50 ms). Compilation is paid before timing (a), (b) and (b1); (c) is driven as the CLI
 drives it (the driver compiles the program ahead for the workers, see
-``fixedtime.batch.ahead``) and includes the worker start-up. Issue 12's
-targets: (c, 1 worker) / (b1) <= 1.3 and (c, 1 worker) / (c, 2 workers) >= 1.8. The last
-line is JSON.
+``fixedtime.batch.ahead``) and includes the worker start-up. Targets:
+(c, 1 worker) / (b1) <= 1.3 and (c, 1 worker) / (c, 2 workers) >= 1.8. The last line is
+JSON; the figures go to benchmarks/results/montecarlo.json (see benchrecord.py).
 """
 
 from __future__ import annotations
@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 import jax
+from benchrecord import Record, add_results_option
 
 from fixedtime.batch import BATCH, prepare_trial, run_montecarlo
 from fixedtime.batch.ahead import adopt_worker_env, worker_env
@@ -144,6 +145,7 @@ def main() -> None:
     ap.add_argument("--dask-workers", type=int, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--one-core", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--out-root", type=Path, default=None, help=argparse.SUPPRESS)
+    add_results_option(ap)
     args = ap.parse_args()
     from fixedtime.scenarios.registry import get_scenario
 
@@ -154,6 +156,7 @@ def main() -> None:
     if args.one_core:
         return one_core_child(args, overrides)
     root = args.out or Path(tempfile.mkdtemp(prefix="bench-mc-"))
+    rec = Record("montecarlo", "Monte Carlo on Dask (`benchmarks/bench_montecarlo.py`)")
     load0 = os.getloadavg()[0]
     rows: list[tuple[str, float, float, str]] = []
 
@@ -212,7 +215,25 @@ def main() -> None:
         "cpus": os.cpu_count(),
         "date": time.strftime("%Y-%m-%d"),
     }
+    add_figures(rec, args, overrides, rows, walls, t_core)
+    rec.write(args.results, record)
     print(json.dumps(record))
+
+
+def add_figures(rec: Record, args: argparse.Namespace, overrides: dict, rows: list,
+                walls: dict, t_core: float) -> None:  # fmt: skip
+    """The walls per trial, the peak memory of the Dask runs and the two target ratios."""
+    t = f"{args.scenario} ({args.controller}), {args.trials} trials, overrides {overrides}"
+    for name, wall, per, _ in rows:
+        rec.figure(name, name, wall, "s", table=t, note=f"{per:.4g} ms a trial")
+    for w in (1, 2):
+        peak = next(float(r[3]) for r in rows if r[0] == f"run_montecarlo, {w} worker(s)")
+        rec.figure(f"peak_rss_{w}", f"peak RSS, driver + workers, {w} worker(s)", peak / 1024,
+                   "GiB", table=t)  # fmt: skip
+    rec.figure("ratio_1_worker_vs_one_core", "run_montecarlo on 1 worker / vmap on one core",
+               walls[1] / t_core, "", table=t, note="target <= 1.3")  # fmt: skip
+    rec.figure("ratio_2_workers_vs_1", "2 workers over 1 (speed-up)", walls[1] / walls[2], "x",
+               table=t, note="target >= 1.8")  # fmt: skip
 
 
 if __name__ == "__main__":

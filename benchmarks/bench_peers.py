@@ -1,5 +1,5 @@
 """Head-to-head: the arm paper's closed loop in fixedtime and in the tools a user would
-otherwise pick (issue 12).
+otherwise pick.
 
 One loop, arm-admittance/fig2 (2-link arm of Sec. IV, q(0) = [1.1, 1.5], q_r = [0.6, 1.7],
 exact model, no disturbance, 50 N m per-joint saturation), 20 s at 1 kHz RK4, under two
@@ -25,10 +25,12 @@ laws: the Feng-Yu-Man TSM (``tsm``) and the paper's non-singular fixed-time SMC
 Before any timing each implementation's q(t) is compared with ours on the output grid:
 fixed-step ones to 1e-8 rad (with the chattering rule of ``CHATTER_BOUND``), RK45 to its
 tolerance rtol max|q| + atol; a mismatch exits non-zero. Prints a table, then one JSON
-line. ``--profile`` instead prints where our loop's time goes (docs/benchmarks.md).
+line, and writes benchmarks/results/peers.json (see benchrecord.py). ``--profile``
+instead prints where our loop's time goes.
 
     .venv/bin/python benchmarks/bench_peers.py [--trials 1000] [--laws tsm,nsft]
         [--t-final 20] [--output-dt 0.01] [--rk45-budget 60] [--skip-slow] [--profile]
+        [--results DIR]
 """
 
 from __future__ import annotations
@@ -799,9 +801,13 @@ def main() -> int:
     ap.add_argument("--rk45-budget", type=float, default=60.0, help="wall s for RK45, 0: skip")
     ap.add_argument("--skip-slow", action="store_true", help="no pure-Python peers")
     ap.add_argument("--profile", action="store_true", help="only: where our loop's time goes")
+    from benchrecord import Record, add_results_option  # a sibling: the tests load this alone
+
+    add_results_option(ap)
     args = ap.parse_args()
     if args.profile:
         return run_profile(args)
+    rec = Record("peers", "Head to head: the arm loop in other tools (`benchmarks/bench_peers.py`)")
 
     import jax
 
@@ -820,6 +826,7 @@ def main() -> int:
     failures: list[str] = []
     times: dict[str, dict[str, float]] = {}
     notes: dict[str, dict] = {}
+    labels: dict[tuple[str, str], tuple[str, float, str]] = {}
     for law in args.laws.split(","):
         p = problem(law, args.t_final, args.output_dt)
         T = times.setdefault(law, {})
@@ -833,6 +840,7 @@ def main() -> int:
             note = "" if flips is None else f"{flips} trials beyond 1e-8 rad (chatter flips)"
             rows.append((_law, name, sec / per, ld, err, float(np.max(tol)), ok, note))
             _T[key] = sec / per
+            labels[(_law, key)] = (name, err, note)
             return q
 
         # ours first: the reference trajectories, compiled outside the timing
@@ -971,39 +979,56 @@ def main() -> int:
     print("ratio = our time / theirs per trajectory: < 1 is faster; 0.01 is 100x faster")
     for f in failures:
         print("MISMATCH", f)
-    print(
-        json.dumps(
-            {
-                "bench": "peers",
-                "scenario": SCENARIO,
-                "t_final": args.t_final,
-                "dt": 1e-3,
-                "output_dt": args.output_dt,
-                "trials": args.trials,
-                "seconds_per_trajectory": times,
-                "ratios": ratios,
-                "ratio_is": "ours / peer, seconds per trajectory",
-                "notes": notes,
-                "load_per_row": {f"{r[0]}/{r[1]}": r[3] for r in rows},
-                "loadavg_end": os.getloadavg(),
-                "cores": os.cpu_count(),
-                "xla_devices": jax.device_count(),
-                "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-                "machine": f"{platform.node()} {platform.machine()} {_cpu_model()}",
-                "python": platform.python_version(),
-                "versions": _versions(),
-                "not_run": missing,
-                "mismatches": failures,
-                "batch_trials_beyond_1e-8": check.flips,
-                "check_rule": {
-                    "fixed_step_rad": FIXED_STEP_TOL,
-                    "chatter_bound_rad": CHATTER_BOUND,
-                    "max_flip_fraction": MAX_FLIPS,
-                },
-            }
-        )
-    )
+    record = {
+        "bench": "peers",
+        "scenario": SCENARIO,
+        "t_final": args.t_final,
+        "dt": 1e-3,
+        "output_dt": args.output_dt,
+        "trials": args.trials,
+        "seconds_per_trajectory": times,
+        "ratios": ratios,
+        "ratio_is": "ours / peer, seconds per trajectory",
+        "notes": notes,
+        "load_per_row": {f"{r[0]}/{r[1]}": r[3] for r in rows},
+        "loadavg_end": os.getloadavg(),
+        "cores": os.cpu_count(),
+        "xla_devices": jax.device_count(),
+        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "machine": f"{platform.node()} {platform.machine()} {_cpu_model()}",
+        "python": platform.python_version(),
+        "versions": _versions(),
+        "not_run": missing,
+        "mismatches": failures,
+        "batch_trials_beyond_1e-8": check.flips,
+        "check_rule": {
+            "fixed_step_rad": FIXED_STEP_TOL,
+            "chatter_bound_rad": CHATTER_BOUND,
+            "max_flip_fraction": MAX_FLIPS,
+        },
+    }
+    add_figures(rec, times, labels)
+    rec.write(args.results, record)
+    print(json.dumps(record))
     return 1 if failures else 0
+
+
+OURS = {"numba_batch": "ours_batch", "opensmc": "ours_sampled"}
+
+
+def add_figures(rec, times: dict, labels: dict) -> None:
+    """ms a trajectory per law and implementation; each peer beside ours (peer / ours: how
+    many times our time it takes), OpenSMC beside ours with u held a step as it holds it."""
+    for law, T in times.items():
+        for key, sec in T.items():
+            if key == "ours_batch_first_call_s":
+                rec.figure(f"{law}/{key}", "fixedtime simulate_batch, first call (compile)",
+                           sec, "s", table=law)  # fmt: skip
+                continue
+            name, err, note = labels.get((law, key), (key, math.nan, ""))
+            vs = None if key.startswith("ours") else f"{law}/{OURS.get(key, 'ours')}"
+            text = note or (f"max abs(q - ours) {err:.2g} rad" if np.isfinite(err) else "")
+            rec.figure(f"{law}/{key}", name, sec * 1e3, "ms", table=law, vs=vs, note=text)
 
 
 def run_profile(args) -> int:

@@ -5,12 +5,11 @@ batched with jax.vmap in one compiled call (split over one XLA host device per c
 beside a one-trajectory-at-a-time loop over the same trials (a subset timed and
 extrapolated when it is long: said so in the output).
 
-    python benchmarks/bench_quadrotor.py [--trials 1000] [--loop-trials 20]
+    python benchmarks/bench_quadrotor.py [--trials 1000] [--loop-trials 20] [--results DIR]
     FIXEDTIME_JAX_CACHE= python benchmarks/bench_quadrotor.py   # cold: no compile cache
 
-Measured on our 2-core CPU machine (docs/benchmarks.md): 1000 trials of 20 s (4000
-control steps each) in 16.8 s including a cold compile (8.0 s compiled); one at a time
-52 ms/trial, 59 s for 1000. The issue's target is 30 s including compile.
+Writes benchmarks/results/quadrotor.json (see benchrecord.py). Target: 1000 trials
+under 30 s on two cores, compile included.
 """
 
 from __future__ import annotations
@@ -21,6 +20,7 @@ import time
 
 import jax
 import numpy as np
+from benchrecord import Record, add_results_option
 
 from fixedtime.batch import trial_sample
 from fixedtime.core.pytree import stack
@@ -45,7 +45,10 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--trials", type=int, default=1000)
     ap.add_argument("--loop-trials", type=int, default=20)
+    add_results_option(ap)
     a = ap.parse_args()
+    rec = Record("quadrotor", f"Quadrotor, {a.trials} Monte Carlo trials of {SID} "
+                 "(`benchmarks/bench_quadrotor.py`)")  # fmt: skip
     print(f"devices {jax.devices()}, cpus {os.cpu_count()}, trials {a.trials}")
     exps, t_prep = experiments(a.trials)
     cfg = exps[0].config
@@ -61,7 +64,8 @@ def main() -> None:
     print(f"vmap batch, compile included: {t_batch:.2f} s ({ok}/{a.trials} completed)")
     t0 = time.perf_counter()
     jax.block_until_ready(simulate_batch(loops, x0s, cfg).signals["e"])
-    print(f"vmap batch, compiled: {time.perf_counter() - t0:.2f} s")
+    t_compiled = time.perf_counter() - t0
+    print(f"vmap batch, compiled: {t_compiled:.2f} s")
 
     m = min(a.loop_trials, a.trials)
     t0 = time.perf_counter()
@@ -76,6 +80,21 @@ def main() -> None:
     print(f"one at a time: first (compile) {t_first:.2f} s, then {per * 1e3:.1f} ms/trial")
     print(f"one at a time, {a.trials} trials: {total:.1f} s ({note})")
     print(f"speed-up of the vmap batch: {total / t_batch:.1f}x (compile included both)")
+    t = f"{CTRL}, 20 s at 200 Hz, {jax.device_count()} XLA device(s)"
+    rec.figure("prepare_s", f"prepare {a.trials} trials (Python, validation)", t_prep, "s",
+               table=t)  # fmt: skip
+    rec.figure("batch_s", f"{a.trials} trials, `vmap` batch, compile included", t_batch, "s",
+               table=t, note="target < 30 s")  # fmt: skip
+    rec.figure("batch_compiled_s", f"{a.trials} trials, `vmap` batch, compiled", t_compiled,
+               "s", table=t)  # fmt: skip
+    rec.figure("one_first_s", "one trajectory, first call (compile included)", t_first, "s",
+               table=t)  # fmt: skip
+    rec.figure("one_per_trial_ms", "one trajectory at a time, after compile", per * 1e3, "ms",
+               table=t)  # fmt: skip
+    rec.figure("one_at_a_time_s", f"one at a time, {a.trials} trials ({note})", total, "s",
+               table=t, vs="batch_s")  # fmt: skip
+    rec.write(a.results, {"controller": CTRL, "seed": SEED, "overrides": OVERRIDES,
+                          "trials": a.trials, "completed": ok, "loop_trials": m})  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 warm compile cache.
 
     python benchmarks/bench_reproduce.py [--papers all|KEY[,KEY...]] [--claims-trials N]
-        [--jobs 2] [--keep DIR] [--serial-wall-s S]
+        [--jobs 2] [--keep DIR] [--serial-wall-s S] [--results DIR]
 
 Runs, in this order, each as a child process `fixedtime reproduce PAPERS --out DIR
 --no-progress --claims-trials N` timed from outside (wall, and the user + system CPU of
@@ -24,10 +24,11 @@ cold run measured before, at the commit a speed-up starts from; recorded as give
 Each run writes into its own directory under a temporary root (``--keep DIR`` keeps them,
 so their results can be compared; the default deletes them at the end). Prints a table,
 then one JSON line with the walls, the CPU seconds, the ratios ``serial_cold /
-parallel_cold`` (issue 12's target: >= 2), ``parallel_cold / parallel_warm`` (>= 3) and
+parallel_cold`` (target: >= 2), ``parallel_cold / parallel_warm`` (>= 3) and
 ``parallel_warm_no_store / parallel_warm``, the per-paper ``reproduce_wall_s`` of each
-run's summary.json, the load before each run, the cores and the date. A full `all` takes
-about 40 minutes on 2 cores.
+run's summary.json, the load before each run, the cores and the date; the figures go to
+benchmarks/results/reproduce.json (see benchrecord.py), whose cold and warm walls the
+README quotes. A full `all` takes about 40 minutes on 2 cores.
 """
 
 from __future__ import annotations
@@ -46,6 +47,8 @@ import time
 from collections.abc import Iterator
 from contextlib import nullcontext
 from pathlib import Path
+
+from benchrecord import Record, add_results_option
 
 FIXEDTIME = Path(sys.executable).with_name("fixedtime")
 
@@ -98,7 +101,9 @@ def main() -> None:
         "before, e.g. at the commit a speed-up starts from); recorded as given",
     )
     ap.add_argument("--skip-no-store", action="store_true", help="no run without the store")
+    add_results_option(ap)
     args = ap.parse_args()
+    rec = Record("reproduce", "`fixedtime reproduce` (`benchmarks/bench_reproduce.py`)")
     if args.jobs < 2:
         sys.exit("--jobs must be >= 2: the parallel runs are compared with --jobs 1")
     root = args.keep or Path(tempfile.mkdtemp(prefix="bench_reproduce_"))
@@ -144,7 +149,42 @@ def main() -> None:
         "machine": platform.processor() or platform.machine(),
         "date": time.strftime("%Y-%m-%d"),
     }
+    add_figures(rec, args, runs, record)
+    rec.write(args.results, record)
     print(json.dumps(record))
+
+
+PAPERS = ("space-manipulator", "quadrotor", "uvms", "formation", "arm-admittance")
+
+
+def add_figures(rec: Record, args: argparse.Namespace, runs: dict, record: dict) -> None:
+    """Each run's wall and CPU, the ratios, and each paper's wall in each run."""
+    t = f"`fixedtime reproduce {args.papers}`, {args.claims_trials} claims trials"
+    labels = {
+        "serial_cold": "one process (`--jobs 1`), cold cache",
+        "parallel_cold": f"`--jobs {args.jobs}`, cold cache",
+        "parallel_warm": f"`--jobs {args.jobs}`, warm cache (the second run)",
+        "parallel_warm_no_store": f"`--jobs {args.jobs}`, warm, stored programs moved aside",
+    }
+    vs = {"parallel_cold": "serial_cold_wall_s", "parallel_warm": "parallel_cold_wall_s",
+          "parallel_warm_no_store": "parallel_warm_wall_s"}  # fmt: skip
+    measured = {f"{k}_wall_s" for k, v in runs.items() if not v.get("given")}
+    for name, r in runs.items():
+        if r.get("given"):
+            continue  # a given wall is no measurement: the JSON line keeps it, the table not
+        other = vs.get(name)
+        rec.figure(f"{name}_wall_s", labels[name], r["wall_s"], "s", table=t,
+                   vs=other if other in measured else None)  # fmt: skip
+        rec.figure(f"{name}_cpu_s", "  CPU (user + system, all processes)", r["cpu_s"], "s",
+                   table=t)  # fmt: skip
+    key = "ratio_parallel_cold_vs_parallel_warm"
+    rec.figure(key, "cold / warm", record[key], "x", table=t, note="target >= 3")
+    p = "each paper's `reproduce_wall_s`"
+    for name, r in runs.items():
+        for paper in PAPERS:
+            wall = r.get("papers_wall_s", {}).get(paper)
+            if wall is not None:
+                rec.figure(f"{name}/{paper}", f"{paper}, {labels[name]}", wall, "s", table=p)
 
 
 if __name__ == "__main__":

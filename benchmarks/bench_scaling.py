@@ -3,7 +3,7 @@
     python benchmarks/bench_scaling.py [--scenarios ID,...] [--trials 1,10,100,1000,10000]
         [--horizon S] [--horizons 1,2,5,10,20] [--horizon-trials 64] [--repeat 3]
         [--max-seconds 600] [--batch 64] [--chunk 64] [--set KEY=VALUE ...]
-        [--workers 1,2] [--worker-trials 256] [--plot DIR] [--no-worker-env]
+        [--workers 1,2] [--worker-trials 256] [--plot DIR] [--no-worker-env] [--results DIR]
 
 For each scenario (default: the arm, arm-admittance/fig2; the quadrotor, quadrotor/table3;
 the space manipulator, space-manipulator/montecarlo), each with its default controller:
@@ -38,8 +38,9 @@ workers; ``--no-worker-env`` keeps this process's (one device per core, Eigen th
 
 The machine (cores, processor), the date, the jax version and the 1-min load average
 before each point are recorded. Prints a table per scenario, then ONE JSON line with all
-points. ``--plot DIR`` writes scaling_trials.png, scaling_horizon.png and, with
-``--workers``, scaling_workers.png (matplotlib, Agg).
+points; writes benchmarks/results/scaling.json (see benchrecord.py). ``--plot DIR``
+writes scaling_trials.png, scaling_horizon.png and, with ``--workers``,
+scaling_workers.png (matplotlib, Agg).
 """
 
 from __future__ import annotations
@@ -60,6 +61,7 @@ from typing import Any
 
 import jax
 from bench_montecarlo import batched, prepare_all, timed
+from benchrecord import Record, add_results_option
 
 from fixedtime.batch import BATCH, run_montecarlo
 from fixedtime.batch.ahead import adopt_worker_env, has_worker_env
@@ -292,6 +294,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         "--no-worker-env", dest="worker_env", action="store_false",
         help="keep this process's XLA environment (one device per core, intra-op threads)",
     )  # fmt: skip
+    add_results_option(ap)
     args = ap.parse_args(argv)
     args.scenarios = [s.strip() for s in args.scenarios.split(",") if s.strip()]
     args.trials = positive_list(ap, args.trials, int, "--trials")
@@ -320,6 +323,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> dict:
     args = parse(argv)
+    rec = Record("scaling", "Scaling of a batched simulation (`benchmarks/bench_scaling.py`)")
     sets = args.sets
     worker_env = adopt_worker_env() if args.worker_env else has_worker_env()
     record: dict[str, Any] = {
@@ -350,8 +354,39 @@ def main(argv: list[str] | None = None) -> dict:
     m = record["machine"]
     env = "workers' XLA environment" if worker_env else "this process's XLA environment"
     print(f"\n{m['cpus']} CPUs, {m['processor'] or m['machine']}, jax {record['jax']}, {env}")
+    add_figures(rec, record)
+    rec.write(args.results, record)
     print(json.dumps(record))
     return record
+
+
+def add_figures(rec: Record, record: dict) -> None:
+    """Per scenario and sweep, the simulated time a trial (beside the sweep's first point)
+    and the skipped points with their estimates; the workers' throughput."""
+    firsts: dict[tuple, str] = {}
+    rows = [(p, None) for p in record["points"]] + [(None, q) for q in record["skipped"]]
+    for p, q in rows:
+        x = p or q
+        sweep = {"trials": "against N", "horizon": "against the horizon"}.get(x["kind"], "")
+        t = f"{x['scenario']}, {sweep}" if sweep else f"{x['scenario']}, Dask workers"
+        label = f"N = {x['n_trials']}, {x['horizon_s']:g} s"
+        key = f"{x['scenario']}/{x['kind']}/{x['n_trials']}/{x['horizon_s']:g}"
+        if q is not None:
+            rec.figure(key, label, None, "ms a trial", table=t,
+                       note=f"skipped (estimate {q['estimate_s']:.0f} s)")  # fmt: skip
+        elif p["kind"] == "workers":
+            key = f"{p['scenario']}/workers/{p['workers']}"
+            first = firsts.setdefault((t,), key)
+            rec.figure(key, f"{p['workers']} worker(s), {p['n_trials']} trials, "
+                       f"{p['horizon_s']:g} s", p["trials_per_s"], "trials/s", table=t,
+                       vs=None if first == key else first,
+                       note=f"wall {p['wall_s']:.3g} s"
+                       + (", compile included" if p["includes_compile"] else ""))  # fmt: skip
+        else:
+            first = firsts.setdefault((t,), key)
+            rec.figure(key, label, p["simulate_s_per_trial"] * 1e3, "ms a trial", table=t,
+                       vs=None if first == key else first,
+                       note=f"prepare {p['prepare_s_per_trial'] * 1e3:.3g} ms a trial")  # fmt: skip
 
 
 if __name__ == "__main__":

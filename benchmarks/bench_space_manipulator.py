@@ -10,7 +10,8 @@ loop. Same smooth torque, zero momentum. Wall-clock and process CPU times are pr
 with the load average, since the machine is often shared.
 
 Run: ``python benchmarks/bench_space_manipulator.py [--t-end 20] [--repeat 3]
-[--batch 16] [--skip-reference]``.
+[--batch 16] [--skip-reference] [--results DIR]``. Writes
+benchmarks/results/space-manipulator.json (see benchrecord.py).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import time
 import jax
 import jax.numpy as jnp
 import numpy as np
+from benchrecord import Record, add_results_option
 
 import fixedtime  # noqa: F401  (float64)
 from fixedtime.plants import space_manipulator as sm
@@ -142,7 +144,12 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--batch", type=int, default=16, help="trials under vmap (0: skip)")
     ap.add_argument("--skip-reference", action="store_true", help="skip the slow AD path")
+    add_results_option(ap)
     args = ap.parse_args()
+    rec = Record(
+        "space-manipulator",
+        "Space manipulator, 20 s at 1 kHz RK4 (`benchmarks/bench_space_manipulator.py`)",
+    )
     n = int(round(args.t_end / DT))
     print(f"space manipulator, {args.t_end:g} s at dt = {DT:g} s ({n} RK4 steps)")
     print(f"  start: {_load()} on {os.cpu_count()} CPUs")
@@ -173,6 +180,24 @@ def main() -> None:
         print(f"  final state fast vs reference:   {np.abs(xf - np.asarray(ref['xf'])).max():.1e}")
     print(f"  target: one trial < 1 s -> {'met' if fast['wall'] < 1.0 else 'NOT met'}")
     print(f"  end: {_load()}")
+    t = f"the plant alone under a smooth torque, {args.t_end:g} s at dt = {DT:g} s"
+    rec.figure("fast_s", "fast path (composite rigid bodies + Newton-Euler), one trial",
+               fast["wall"], "s", table=t, note="target < 1 s")  # fmt: skip
+    rec.figure("fast_compile_s", "  its compile", fast["compile"], "s", table=t)
+    if ref is not None:
+        rec.figure("reference_s", "reference path (Schur complement + autodiff C q')",
+                   ref["wall"], "s", table=t, vs="fast_s")  # fmt: skip
+    if vm is not None:
+        rec.figure("batch_per_trial_s", f"fast path, {args.batch} trials under `vmap`, per "
+                   "trial", vm["wall"], "s", table=t, vs="fast_s")  # fmt: skip
+    rec.figure("pinocchio_s", "Pinocchio `aba` (13-DoF free flyer) from a Python loop", t_pin,
+               "s", table=t, vs="fast_s")  # fmt: skip
+    for m, us in calls.items():
+        rec.figure(f"dynamics_terms_{m}_us", f"`dynamics_terms` ({m}) per call, in a scan", us,
+                   "us", table=t)  # fmt: skip
+    rec.figure("vs_pinocchio_rad", "final joint angles: max abs difference from Pinocchio",
+               float(np.abs(xf[:7] - s_pin[7:14]).max()), "rad", table=t)  # fmt: skip
+    rec.write(args.results, {"t_end": args.t_end, "repeat": args.repeat, "batch": args.batch})
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 and run time of the same closed loop, one trial and a 64-lane batch.
 
     python benchmarks/bench_stages.py [--cases SCENARIO:CONTROLLER:T_FINAL,...] [--lanes 64]
+        [--results DIR]
 
 For each case, each form (``unrolled``, ``loop``) compiles the scenario's program in a
 fresh process (no persistent compile cache, the workers' XLA environment: one device, no
@@ -11,7 +12,7 @@ stepped field that ``stages="auto"`` decides on (``sim.loop.STAGE_LOOP_EQUATIONS
 The batch is the scenario's trial repeated over ``--lanes`` lanes with x0 scaled by
 1 +- 1 %. Prints a table, then one JSON line per case with the ratios loop / unrolled,
 the largest difference of the logged signals between the two forms, the load and the
-machine.
+machine; writes benchmarks/results/stages.json (see benchrecord.py).
 """
 
 from __future__ import annotations
@@ -23,6 +24,8 @@ import platform
 import subprocess
 import sys
 import time
+
+from benchrecord import Record, add_results_option
 
 CASES = (
     "space-manipulator/tables4-6:dobftsmc:0.3",
@@ -112,7 +115,10 @@ def main() -> None:
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--lanes", type=int, default=64)
     ap.add_argument("--tmp", default="/tmp")
+    add_results_option(ap)
     args = ap.parse_args()
+    rec = Record("stages", "RK4's stages unrolled or looped (`benchmarks/bench_stages.py`)")
+    details = []
     cols = ("one_compile_s", "one_run_s", "batch_compile_s", "batch_run_s")
     print(f"{'case':<42} {'form':<9} {'eqns':>5} " + " ".join(f"{c:>15}" for c in cols))
     for case in args.cases.split(","):
@@ -139,6 +145,28 @@ def main() -> None:
             "date": time.strftime("%Y-%m-%d"),
         }
         print(json.dumps(record), flush=True)
+        details.append(record)
+        add_case(rec, case, recs, record["max_signal_difference"])
+    rec.write(args.results, {"lanes": args.lanes, "cases": details})
+
+
+def add_case(rec: Record, case: str, recs: dict, max_difference: float) -> None:
+    """One case's table: each measurement unrolled, then looped beside it (the ratio)."""
+    sid, ctrl, t_final = case.split(":")
+    t = f"{sid} {ctrl}, {t_final} s ({recs['loop']['equations']} equations in the field)"
+    names = {
+        "one_compile_s": "compile, one trial",
+        "one_run_s": "run, one trial",
+        "batch_compile_s": "compile, the batch",
+        "batch_run_s": "run, the batch",
+    }
+    for col, label in names.items():
+        rec.figure(f"{case}/unrolled/{col}", f"{label}, unrolled", recs["unrolled"][col], "s",
+                   table=t)  # fmt: skip
+        rec.figure(f"{case}/loop/{col}", f"{label}, loop", recs["loop"][col], "s", table=t,
+                   vs=f"{case}/unrolled/{col}")  # fmt: skip
+    rec.figure(f"{case}/max_difference", "largest difference of a logged signal",
+               max_difference, "", table=t)  # fmt: skip
 
 
 if __name__ == "__main__":

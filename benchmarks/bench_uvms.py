@@ -4,13 +4,13 @@ FTDO-ISMC on uvms/table3 (20 s at 1 kHz RK4, continuous-time), and N trials of
 uvms/montecarlo (every Table 1 coefficient and mass of the true plant x U(0.8, 1.2),
 random disturbance phases, one seed) batched with vmap over one XLA device per core.
 Also the plant alone (tau = 0) to show where the time goes. Prints a table and, last, one
-JSON line (times, load, cores) so runs can be compared.
+JSON line (times, load, cores); writes benchmarks/results/uvms.json (see benchrecord.py).
 
-    python benchmarks/bench_uvms.py [--trials 1000] [--repeat 5]
+    python benchmarks/bench_uvms.py [--trials 1000] [--repeat 5] [--results DIR]
     FIXEDTIME_JAX_CACHE= python benchmarks/bench_uvms.py   # cold: no compile cache
 
-Issue 10's targets: one trial under 0.3 s after compile; 1000 trials under 60 s on two
-cores, compile included. Numbers and the analysis: docs/benchmarks.md (UVMS).
+Targets: one trial under 0.3 s after compile; 1000 trials under 60 s on two cores,
+compile included. The table and how to read it: docs/benchmarks.md (UVMS).
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from datetime import UTC, datetime
 import jax
 import jax.numpy as jnp
 import numpy as np
+from benchrecord import Record, add_results_option
 
 from fixedtime.batch import trial_sample
 from fixedtime.core.pytree import pytree_dataclass, replace, stack
@@ -66,7 +67,9 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--trials", type=int, default=1000)
     ap.add_argument("--repeat", type=int, default=5)
+    add_results_option(ap)
     a = ap.parse_args()
+    rec = Record("uvms", "UVMS paper, 20 s at 1 kHz (`benchmarks/bench_uvms.py`)")
     load0 = os.getloadavg()[0]
     print(f"devices {jax.devices()}, cpus {os.cpu_count()}, load {load0:.2f}")
 
@@ -103,6 +106,23 @@ def main() -> None:
     ]
     for name, sec, note in rows:
         print(f"{name:<58} {sec:>9.3f} s  {note}")
+    t = "FTDO-ISMC on uvms/table3 and uvms/montecarlo"
+    rec.figure("one_trial_s", "one trial, after compile", t_full, "s", table=t,
+               note="target < 0.3 s")  # fmt: skip
+    rec.figure("one_trial_first_call_s", "one trial, first call (compile included)", c_full,
+               "s", table=t)  # fmt: skip
+    rec.figure("plant_alone_s", "the plant alone (tau = 0), after compile", t_plant, "s",
+               table=t, vs="one_trial_s")  # fmt: skip
+    rec.figure("prepare_s", f"prepare {a.trials} trials (Python, validation)", t_prep, "s",
+               table=t)  # fmt: skip
+    rec.figure("batch_s", f"{a.trials} trials, `vmap` batch, compile included", t_batch, "s",
+               table=t)  # fmt: skip
+    rec.figure("batch_per_trial_ms", f"  per trial ({ok}/{a.trials} completed)",
+               t_batch / a.trials * 1e3, "ms", table=t)  # fmt: skip
+    rec.figure("prepare_and_batch_s", f"prepare + batch, {a.trials} trials", t_prep + t_batch,
+               "s", table=t, note="target < 60 s")  # fmt: skip
+    rec.write(a.results, {"controller": CTRL, "seed": SEED, "overrides": OVERRIDES,
+                          "trials": a.trials, "completed": ok})  # fmt: skip
     print(
         json.dumps(
             {

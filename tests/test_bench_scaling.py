@@ -2,7 +2,8 @@
 
 The arm (arm-admittance/fig2) at N = 1 and 8 over 0.05 s, and 8 trials over 0.05 s and
 0.1 s, one repeat, run as a user runs it (a subprocess): its last line is JSON with every
-point timed (positive, finite), and the figures are written. Option errors name the option.
+point timed (positive, finite), the figures are written and so is its result file, with a
+row per point. Option errors name the option.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ def run(*args: str) -> subprocess.CompletedProcess:
 
 
 def test_tiny_grid_reports_every_point_and_plots(tmp_path):
-    proc = run(*TINY, "--plot", str(tmp_path))
+    proc = run(*TINY, "--plot", str(tmp_path), "--results", str(tmp_path / "results"))
     assert proc.returncode == 0, proc.stderr
     record = json.loads(proc.stdout.strip().splitlines()[-1])
     got = [(p["kind"], p["n_trials"], p["horizon_s"]) for p in record["points"]]
@@ -45,6 +46,12 @@ def test_tiny_grid_reports_every_point_and_plots(tmp_path):
         assert (tmp_path / name).stat().st_size > 10_000
     assert not (tmp_path / "scaling_workers.png").exists()
     assert "arm-admittance/fig2 (nsft)" in proc.stdout
+    written = json.loads((tmp_path / "results" / "scaling.json").read_text())
+    assert written["benchmark"] == "scaling" and written["details"]["points"] == record["points"]
+    assert [f["value"] for f in written["figures"]] == [
+        p["simulate_s_per_trial"] * 1e3 for p in record["points"]
+    ]
+    assert written["machine"]["cores"] >= 1 and written["load"]["before"] >= 0
 
 
 def test_option_errors_name_the_option(capsys, monkeypatch):
