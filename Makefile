@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 BENCH_STAMP := $(VENV)/.installed-bench
 
-.PHONY: setup reproduce test test-slow lint bench lock clean
+.PHONY: setup reproduce test test-slow lint bench bench-docs lock clean
 
 setup: $(STAMP)
 
@@ -39,8 +39,15 @@ $(BENCH_STAMP): $(STAMP)
 	$(BIN)/python -m pip install -q -c constraints.txt -e ".[test,bench]"
 	touch $(BENCH_STAMP)
 
+## every benchmark (each writes benchmarks/results/<name>.json; bench_reproduce.py alone runs
+## `reproduce all` three times), then docs/benchmarks.md and the README's times from those files
 bench: $(BENCH_STAMP)
 	for f in benchmarks/bench_*.py; do $(BIN)/python $$f || exit 1; done
+	$(MAKE) bench-docs
+
+## docs/benchmarks.md and the README's times from benchmarks/results/, without measuring
+bench-docs:
+	$(PY) benchmarks/render.py
 
 ## pins the test and bench extras together
 lock: $(BENCH_STAMP)
