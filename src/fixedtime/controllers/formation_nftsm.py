@@ -459,7 +459,7 @@ class FormationNFTSM:
     J: tuple[tuple[float, ...], ...] = ((22.0, 0, 0), (0, 20.0, 0), (0, 0, 23.0))  # Sec. 4
     gravity: Gravity = Gravity()  # the controller's f(Xi), eq. 6-9 (notes G21)
     n: int = static_field(default=4)
-    sample_time: float = static_field(default=0.01)  # s, the control step (issue 11)
+    sample_time: float = static_field(default=0.01)  # s, the control step
     history_length: int = static_field(default=601)  # samples in the ring buffer
     fuzzy: float = 1.0  # 1: FLS on (eq. 51, 54); 0: the ablation's "no fuzzy"
     consensus: float = 1.0  # 1: Gamma_rc on (eq. 52); 0: "no consensus"

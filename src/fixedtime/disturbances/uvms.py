@@ -6,7 +6,7 @@ phase pi/2). Where it enters (task-space acceleration by default, or generalized
 is the plant's ``disturbance_input`` key (:class:`fixedtime.plants.uvms.Uvms`).
 
 :func:`sample_uvms_params`: one Monte Carlo trial's true plant and disturbance (beyond the
-paper, issue 10): every Table 1 hydrodynamic coefficient and mass times U(0.8, 1.2),
+paper): every Table 1 hydrodynamic coefficient and mass times U(0.8, 1.2),
 independently, and the six disturbance phases shifted by U(0, 2 pi); the controller keeps
 the nominal model.
 """
@@ -49,7 +49,7 @@ class UvmsDisturbance:
         return a * computed_once(jnp.sin(w * t + ph))[0]
 
 
-SCALE_LOW, SCALE_HIGH = 0.8, 1.2  # issue 10: true plant coefficients x U(0.8, 1.2)
+SCALE_LOW, SCALE_HIGH = 0.8, 1.2  # true plant coefficients x U(0.8, 1.2)
 
 
 def sample_uvms_params(

@@ -90,7 +90,7 @@ SPREAD_SPECS: dict[str, RunSpec] = {
     **{n: RunSpec(ICS, "ftdo-ismc", {"case": k + 1}) for k, n in enumerate(IC_NAMES)},
     **{f"t3-{c}": RunSpec(TABLE3, c) for c in NAMES},
 }
-# beyond the paper (issue 10): uvms/montecarlo, true plant x U(0.8, 1.2), random phases,
+# beyond the paper: uvms/montecarlo, true plant x U(0.8, 1.2), random phases,
 # each controller on the same trials (one seed), the controllers on the nominal model
 MC_SCENARIO, MC_TRIALS, MC_SEED = "uvms/montecarlo", 8, 10
 N_BASE = len(RUNS) + len(NAMES)

@@ -11,7 +11,7 @@ finite time), not fixed-time.
   ``initial_reading``: ``"printed-velocities"`` (default: the printed omega_i(0), v_i(0) with
   C_i(0) = D E_i^T D C_o(0), D = diag(-1, 1, 1), the only attitudes that fit them) or
   ``"text-attitudes"`` (C_i(0) = C_o(0) E_i as the text reads, V_tilde_i(0) = 0).
-* ``formation/ablation``: the variants of issue 11 side by side, one batch (``variant``
+* ``formation/ablation``: the ablation's variants side by side, one batch (``variant``
   = "all"): the paper's law, no fuzzy term, no consensus term, no links (o_ij = 0, the
   -k_ij S_i damping kept), no delays, fixed topology (every link up), delays x0.5, x2, x4.
 * ``formation/montecarlo``: beyond the paper, through ``fixedtime montecarlo``: per
@@ -626,7 +626,7 @@ def _metrics(ds: Any, v: Mapping[str, Any]) -> Any:
 
 
 # ----------------------------------------------------------------------------- randomness
-# Monte Carlo model (ours, issue 11): per follower Delta J / J ~ U(0, 0.5) and
+# Monte Carlo model (ours): per follower Delta J / J ~ U(0, 0.5) and
 # Delta m / m ~ U(0, 0.3) (the paper's eq. 83 values lie inside: 0.3-0.4 and 0.1-0.2,
 # heavier than nominal), the six disturbance phases + U(0, 2 pi), every delay offset
 # + U(-0.1, 0.1) s (eq. 85's offsets keep T_ij >= 0.1 s and below 1.55 s).

@@ -6,8 +6,8 @@
   disturbance of L134, 20 s at 1 kHz, FTDO-ISMC by default.
 * ``uvms/table3``: one initial state (``case``, IC1 by default: G-15), the comparison of
   Table 3 (FTDO-ISMC, NTSMC, BSMC).
-* ``uvms/montecarlo``: Table 3's setting with a Monte Carlo model (beyond the paper,
-  issue 10): every Table 1 mass and hydrodynamic coefficient of the true plant times
+* ``uvms/montecarlo``: Table 3's setting with a Monte Carlo model (beyond the paper):
+  every Table 1 mass and hydrodynamic coefficient of the true plant times
   U(0.8, 1.2) and random disturbance phases (:func:`sample_uvms_params`); the controller
   keeps the nominal model, so the mismatch joins the lumped disturbance (``d_lumped``,
   derived after the run).
@@ -552,7 +552,7 @@ def _ratios(new: Any, old: Any) -> tuple[float, ...]:
 
 
 def _sample(v: Mapping[str, Any], rng: np.random.Generator) -> dict[str, Any]:
-    """Monte Carlo model (issue 10, ours): :func:`sample_uvms_params` on the nominal
+    """Monte Carlo model (ours): :func:`sample_uvms_params` on the nominal
     plant (masses and Table 1 hydrodynamic coefficients x U(0.8, 1.2), disturbance
     phases + U(0, 2 pi)), returned as the ``*_scale`` and ``d_phase`` keys."""
     nom = nominal_params(v)

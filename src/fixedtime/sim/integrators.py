@@ -65,7 +65,7 @@ def rk4_stage_loop(
     results can differ from :func:`rk4_step` in the last bits. For a large field (the
     space manipulator's: CRBA, Newton-Euler and the controller's model) it halves the
     compile and runs about as fast; a small one runs slower, without the fusion across
-    stages (docs/benchmarks.md, "Session 9").
+    stages (docs/benchmarks.md, RK4's stages).
     """
     t4 = _last_stage_time(t, dt, t_end)
     half = jnp.asarray(t + dt / 2, dtype=jnp.float64)

@@ -64,7 +64,7 @@ class ClosedLoop:
 
 STAGES = ("auto", "unrolled", "loop")
 # Above this many jaxpr equations a field's RK4 stages run as one loop. Measured at 64
-# lanes (benchmarks/bench_stages.py, docs/benchmarks.md "Session 9"): the loop halves the
+# lanes (benchmarks/bench_stages.py, docs/benchmarks.md, RK4's stages): the loop halves the
 # compile of a large field, and the space manipulator's (3700-4700) run within 2-9 % as a
 # batch and twice as fast alone; smaller ones (the arm's 500 and 1000, the UVMS plant's
 # 1100, the formation plant's 700) ran 16-100 % slower as a batch without the fusion
@@ -336,7 +336,7 @@ def initial_state(loop: ClosedLoop, x0: Array, t0: float = 0.0) -> tuple:
 # XLA's CPU runtime runs a loop body's kernels one after another only when each touches at
 # most 512 bytes (ThunkExecutor's execute_sequential_buffer_threshold); a body that writes
 # a whole log buffer is scheduled over the thread pool, which cost a single arm trial ~5 us
-# a logged sample (perf; docs/benchmarks.md, "Session 10"). Samples are therefore logged in
+# a logged sample (measured with perf). Samples are therefore logged in
 # chunks: a loop of up to per_chunk blocks whose outputs stay small, inside the loop that
 # writes the log.
 SEQUENTIAL_BYTES = 512

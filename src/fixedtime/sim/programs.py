@@ -4,7 +4,7 @@ JAX's persistent compilation cache (enabled in ``fixedtime/__init__.py``) saves 
 compile, but its key is the lowered module: every process still traces the closed loop
 and lowers it before it can look the program up. For the arm paper's warm reproduction
 that was 18 of its 83 s (py-spy: ``trace_to_jaxpr`` and the MLIR lowering, once per
-program; docs/benchmarks.md, "Session 11"), and more for the larger plants.
+program), and more for the larger plants.
 
 Here a program XLA compiled in this process is also written, serialized
 (``jax.experimental.serialize_executable``), under a key of everything the traced program
