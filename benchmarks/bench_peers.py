@@ -355,7 +355,7 @@ def run_opensmc(p: Problem) -> np.ndarray:
     lc1 = 0.5, I1 = 0.88, m2 = 1, l1 = 1, lc2 = 0.87, I2 = 0.0031 give the lumped L), but
     it sums M in another order: a 1-ulp different M, which the sign-switching TSM turns
     into 7e-5 rad after 20 s (so does ours with L1 moved by one ulp), so the check could
-    not hold; see docs/benchmarks.md. Its speed is the same (within 10 %)."""
+    not hold to 1e-8 rad (``CHATTER_BOUND``). Its speed is the same (within 10 %)."""
     from opensmc.core import Controller, Plant
     from opensmc.simulator import Simulator
 

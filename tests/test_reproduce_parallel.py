@@ -180,8 +180,8 @@ def test_processes_end_when_the_command_is_killed(tmp_path):
 def test_reproduce_parallel_equals_serial(tmp_path):
     """Two real papers in two processes, and the same two one after the other in one
     reproduction process (what a process does when it takes the next paper), give the
-    numbers of one process, bit for bit (the claims distributions aside: Monte Carlo
-    stores, compared in docs/benchmarks.md)."""
+    numbers of one process, bit for bit (the claims distributions aside: their Monte Carlo
+    stores are not compared here)."""
     import multiprocessing as mp
 
     from results_support import result_differences

@@ -14,7 +14,7 @@ from typing import Any
 
 # Batch runs (Monte Carlo, sweeps): trials per Dask task and Zarr chunk, and the vmap width.
 # 64 lanes cost 0.55-0.8x of 16 a trial for the arm, quadrotor, UVMS and formation loops
-# (docs/benchmarks.md); widths >= 4 give bit-identical trials, a width of 1 does not.
+# (measured on one core); widths >= 4 give bit-identical trials, a width of 1 does not.
 DEFAULT_CHUNK = 64
 DEFAULT_BATCH = 64
 
