@@ -223,7 +223,7 @@ def run(
             (out / "metrics.json").write_text(metrics.to_json(orient="records", indent=2) + "\n")
             _write_json(out / "run.json", record)
             if figures:
-                from fixedtime.report.figures import plot_run
+                from fixedtime.analysis.plots import plot_run
 
                 stage("reporting")
                 plot_run({controller: ds}, out, title=f"{scenario.id}: {controller}")

@@ -446,7 +446,7 @@ def replay_trial(
     if out is not None:
         _write_replay(out, ds, metrics, scenario, controller, values, overrides, sample, wall)
         if figures:
-            from fixedtime.report.figures import plot_run
+            from fixedtime.analysis.plots import plot_run
 
             plot_run({controller: ds}, out, title=f"{scenario.id}: {controller}, trial {trial}")
     return RunResult(scenario, controller, values, ds, metrics, out, wall)

@@ -8,9 +8,9 @@ from typing import Any
 
 import pandas as pd
 
+from fixedtime.analysis.plots import plot_run
 from fixedtime.costs import Plan, check_memory, plan_compare, plan_run
 from fixedtime.progress import Progress
-from fixedtime.report.figures import plot_run
 from fixedtime.runner import RunResult, run
 from fixedtime.scenarios.registry import get_controller, get_scenario, prepare
 from fixedtime.settings import SettingError

@@ -1,16 +1,16 @@
-"""Generic figures: time series of one or several runs overlaid, one panel per component."""
+"""A run's figures: time series of one or several runs overlaid, one panel per component.
+
+Drawn on :class:`matplotlib.figure.Figure` objects (no pyplot state, no backend switch):
+``fixedtime run``, a Monte Carlo trial's replay and ``fixedtime compare`` write them.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
+import xarray as xr
+from matplotlib.figure import Figure
 
 
 def _components(da: xr.DataArray) -> list[tuple[str, xr.DataArray]]:
@@ -34,8 +34,8 @@ def plot_signal(
     batched runs draw every trial thin."""
     first = next(iter(runs.values()))[signal]
     comps = _components(first)
-    fig, axes = plt.subplots(len(comps), 1, figsize=(7, 2.2 * len(comps) + 0.6), sharex=True)
-    axes = np.atleast_1d(axes)
+    fig = Figure(figsize=(7, 2.2 * len(comps) + 0.6))
+    axes = fig.subplots(len(comps), 1, sharex=True, squeeze=False)[:, 0]
     unit = first.attrs.get("units", "")
     for i, (label, ds) in enumerate(runs.items()):
         for ax, (cname, _) in zip(axes, comps, strict=True):
@@ -63,7 +63,6 @@ def plot_signal(
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path
 
 
