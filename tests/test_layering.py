@@ -36,8 +36,8 @@ KNOWN_EXCEPTIONS: dict[tuple[str, str], str] = {
     ("fixedtime.scenarios.space_manipulator", "fixedtime.sim.programs"): "compile caching",
     ("fixedtime.report.reproduce", "fixedtime.sim.programs"): "compile caching",
 }
-# Import cycles between modules today: Summary moves beside the claims in the report rewrite
-KNOWN_CYCLES: list[set[str]] = [{"fixedtime.report.index", "fixedtime.report.reproduce"}]
+# Import cycles between modules today (none; an entry is a set of module names)
+KNOWN_CYCLES: list[set[str]] = []
 
 
 # ----------------------------------------------------------------------------- the table
