@@ -87,9 +87,8 @@ def main() -> None:
         return jnp.sum(u) + jnp.sum(z1.W) + jnp.sum(z1.history.buffer[0])
 
     ctl = per_step(law)
-    print(f"  per step: plant measure {meas:.1f} us (the loop calls it twice: the law's "
-          f"input and the violation check), plant dynamics {dyn:.1f} us (x4 RK4 stages), "
-          f"law + update {ctl:.1f} us")  # fmt: skip
+    print(f"  per step: plant measure {meas:.1f} us, plant dynamics {dyn:.1f} us (x4 RK4 "
+          f"stages), law + update {ctl:.1f} us")  # fmt: skip
 
     sc = get_scenario("formation/montecarlo")
     rng = np.random.default_rng(0)

@@ -183,15 +183,22 @@ def main() -> None:
     t = f"the plant alone under a smooth torque, {args.t_end:g} s at dt = {DT:g} s"
     rec.figure("fast_s", "fast path (composite rigid bodies + Newton-Euler), one trial",
                fast["wall"], "s", table=t, note="target < 1 s")  # fmt: skip
-    rec.figure("fast_compile_s", "  its compile", fast["compile"], "s", table=t)
+    rec.figure("fast_cpu_s", "fast path, process CPU time", fast["cpu"], "s", table=t)
+    rec.figure("fast_compile_s", "fast path, compile", fast["compile"], "s", table=t)
     if ref is not None:
         rec.figure("reference_s", "reference path (Schur complement + autodiff C q')",
                    ref["wall"], "s", table=t, vs="fast_s")  # fmt: skip
+        rec.figure("reference_cpu_s", "reference path, process CPU time", ref["cpu"], "s",
+                   table=t, vs="fast_cpu_s")  # fmt: skip
     if vm is not None:
         rec.figure("batch_per_trial_s", f"fast path, {args.batch} trials under `vmap`, per "
                    "trial", vm["wall"], "s", table=t, vs="fast_s")  # fmt: skip
+        rec.figure("batch_per_trial_cpu_s", "fast path under `vmap`, process CPU time a trial",
+                   vm["cpu"], "s", table=t, vs="fast_cpu_s")  # fmt: skip
     rec.figure("pinocchio_s", "Pinocchio `aba` (13-DoF free flyer) from a Python loop", t_pin,
                "s", table=t, vs="fast_s")  # fmt: skip
+    rec.figure("pinocchio_cpu_s", "Pinocchio, process CPU time", c_pin, "s", table=t,
+               vs="fast_cpu_s")  # fmt: skip
     for m, us in calls.items():
         rec.figure(f"dynamics_terms_{m}_us", f"`dynamics_terms` ({m}) per call, in a scan", us,
                    "us", table=t)  # fmt: skip

@@ -129,6 +129,7 @@ class Record:
         self.date = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
         self.load_before = load1()
         self.command = command_line()
+        self.git = git_commit()  # the code this process imported, not the tree at the end
         self.figures: list[dict[str, Any]] = []
 
     def figure(
@@ -156,7 +157,7 @@ class Record:
         self.figures.append(fig)
 
     def as_dict(self, details: dict[str, Any] | None = None) -> dict[str, Any]:
-        git = git_commit()
+        git = self.git
         return {
             "benchmark": self.name,
             "title": self.title,

@@ -139,6 +139,8 @@ def test_a_transcribed_run_says_so_with_its_commit(tmp_path):
     assert "from docs/benchmarks.md at commit 5c3eacd" in line
     unknown = {**REPRODUCE, "measured_at_commit": None}
     assert "(commit not recorded; recorded at 5c3eacd)" in render.provenance(unknown)
+    noted = render.provenance({**ARM, "note": "The commit was rebased."})
+    assert noted.endswith("`python benchmarks/bench_arm.py --trials 8`. The commit was rebased.")
 
 
 def test_a_ratio_to_a_missing_figure_or_another_unit_is_refused():
