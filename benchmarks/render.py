@@ -48,14 +48,13 @@ Each section below is one run of one script of `benchmarks/`: its provenance lin
 the date, fixedtime's commit, the machine, the 1-min load average before and after, the
 versions and the command. The machine is shared and its speed varies from day to day, so
 a time is compared only with the times of its own run; the ratio column does that: it is
-the row's value over the named row's value, both measured in the same run. A run at a load
-above its core count shared the cores with other work, and its walls are longer than on a
-quiet machine by up to about load / cores (where a table gives process CPU times beside
-the walls, those are less affected). A section
-marked *transcribed* was measured before the scripts wrote result files: its figures are
-copied from the measurement's record, with the commit it was measured at where that was
-recorded. `make bench` runs every benchmark and then this renderer; `make bench-docs`
-re-renders without measuring.
+the row's value over the named row's value, both measured in the same run. A run at a
+load above its core count shared the cores with other work, and its walls are longer than
+on a quiet machine, by up to about load / cores (process CPU times, where a table gives
+them, are less affected). A section marked *transcribed* was measured before the scripts
+wrote result files: its figures are copied from the measurement's record, with the commit
+it was measured at where that was recorded. `make bench` runs every benchmark and then
+this renderer; `make bench-docs` re-renders without measuring.
 """
 
 
