@@ -259,3 +259,33 @@ def test_plant_block_jits_and_vmaps_over_params():
     out = jax.jit(jax.vmap(lambda pl: pl.dynamics(0.0, x, jnp.zeros(2), w)))(batch)
     for i, pl in enumerate(plants):
         np.testing.assert_allclose(out[i], pl.dynamics(0.0, x, jnp.zeros(2), w), atol=1e-14)
+
+
+def test_terms_along_a_run_are_m_and_g_at_each_sample():
+    p = arm2.ArmParams()
+    q = jnp.asarray(np.random.default_rng(0).uniform(-np.pi, np.pi, (7, 2)))
+    M, G = arm2.terms_along(p, q)
+    for k in range(len(q)):
+        np.testing.assert_allclose(M[k], arm2.mass_matrix(p, q[k]), rtol=1e-14)
+        np.testing.assert_allclose(G[k], arm2.gravity_vector(p, q[k]), rtol=1e-14)
+
+
+def test_inertia_bounds_are_the_extreme_eigenvalues_of_m_over_q2():
+    """Closed form for M = [[a, b], [b, c]]: (a + c) / 2 -+ sqrt(((a - c) / 2)^2 + b^2),
+    a = L1 + L2 + 2 L3 cos q2, b = L2 + L3 cos q2, c = L2, over the same q2 grid; a grid
+    20 times finer moves neither bound by more than 1e-5."""
+    for L in ((2.9, 0.76, 0.87, 3.04, 0.87), (3.2, 0.7, 0.9, 3.0, 0.9)):
+        p = arm2.ArmParams(L=L)
+
+        def eig(n, sign, L=L):
+            L1, L2, L3 = L[:3]
+            c2 = np.cos(np.linspace(0.0, 2 * np.pi, n))
+            a, b, c = L1 + L2 + 2 * L3 * c2, L2 + L3 * c2, L2
+            return (a + c) / 2 + sign * np.sqrt(((a - c) / 2) ** 2 + b**2)
+
+        lmin, lmax = arm2.inertia_bounds(p)
+        assert lmin == pytest.approx(eig(721, -1).min(), rel=1e-12)
+        assert lmax == pytest.approx(eig(721, 1).max(), rel=1e-12)
+        assert 0 < lmin < lmax
+        assert lmin == pytest.approx(eig(14401, -1).min(), abs=1e-5)
+        assert lmax == pytest.approx(eig(14401, 1).max(), abs=1e-5)

@@ -7,6 +7,7 @@ Every check holds on synthetic runs built to satisfy the paper's words, and its 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ import xarray as xr
 from fixedtime.controllers.switching_manifold import manifold
 from fixedtime.plants.arm2 import gravity_vector, mass_matrix
 from fixedtime.report import arm_admittance as arm
+from fixedtime.report import arm_claims
 from fixedtime.report.claims import TrialRun, mutation_flips, perturb
 from fixedtime.scenarios.arm_admittance import (
     SPREAD_Q0_HALF_WIDTH,
@@ -31,7 +33,7 @@ def _ds(t: np.ndarray, **signals: np.ndarray) -> xr.Dataset:
 
 
 def _values(name: str) -> dict:
-    spec = arm.RUNS[name][0]
+    spec = arm.RUNS[name].spec
     return resolve(get_scenario(spec.scenario), spec.controller, dict(spec.overrides))
 
 
@@ -63,7 +65,7 @@ def runs() -> dict[str, TrialRun]:
     after = np.where(t >= 16, 0.1 * np.exp(-(t - 16) / 0.5), 0.0)
     dev = np.outer(bump + after + 1e-3 * np.exp(-t), [1.0, 0.2])
     q = np.outer(np.ones_like(t), [0.6, 1.8])
-    p = arm._plant(v)
+    p = arm_claims.true_arm(v)
     M = np.stack([np.asarray(mass_matrix(p, qi)).reshape(4) for qi in q[:1]]).repeat(len(t), 0)
     G = np.stack([np.asarray(gravity_vector(p, qi)) for qi in q[:1]]).repeat(len(t), 0)
     u = np.where((t < 0.2)[:, None], 60.0, 10.0) * np.ones((len(t), 2))
@@ -84,7 +86,7 @@ def runs() -> dict[str, TrialRun]:
 
 
 def _checks() -> list:
-    return arm.all_checks({k: _values(k) for k in arm.RUNS})
+    return arm_claims.all_checks({k: _values(k) for k in arm.RUNS})
 
 
 @pytest.mark.parametrize("i", range(len(_checks())), ids=[c.claim for c in _checks()])
@@ -96,7 +98,7 @@ def test_every_check_holds_and_its_breaks_flips_it(runs, i):
 
 def test_spread_checks_are_the_comparisons_and_the_theorem():
     spread = {c.claim for c in _checks() if c.spread}
-    assert all(set(c.needs) <= set(arm.SPREAD_RUNS) for c in _checks() if c.spread)
+    assert all(set(c.needs) <= set(arm.PAPER.spread_runs) for c in _checks() if c.spread)
     assert any("faster" in c for c in spread) and any("T2" in c for c in spread)
 
 
@@ -177,3 +179,45 @@ def test_chattering_table_in_closed_form(runs):
     assert table.loc["TSM", "sign changes of u [1/s]"] == pytest.approx(20.0, rel=0.01)
     tv = table.loc["TSM"].iloc[0]
     assert tv == pytest.approx(2 * 80 * 100.0, rel=0.01)  # 2 joints x 80 switches in 4 s
+
+
+def _rendered(runs: dict[str, TrialRun], **changes: TrialRun) -> str:
+    """The report's prose on the synthetic runs (``changes`` replace some), q_r starting at
+    q_d in ``inter-desired``."""
+    from types import SimpleNamespace
+
+    from fixedtime.report.paper import Reproduction, render_text
+
+    inter = changes.get("inter", runs["inter"])
+    desired = perturb(inter, q_ref=inter.dataset.q_des.values)
+    got = {**runs, "inter-desired": desired, **changes}
+    u = xr.DataArray(np.zeros((len(runs["tsm"].dataset.time), 2)), dims=("time", "u_component"))
+    for name in ("nsft", "tsm", "tsm-fair"):
+        got[name] = perturb(got[name], u_applied=u)
+    got = {
+        k: SimpleNamespace(dataset=r.dataset, values=r.values, out_dir=k, wall_time_s=1.0)
+        for k, r in got.items()
+    }
+    claims = [c.decide(got) for c in arm.PAPER.checks({k: r.values for k, r in got.items()})]
+    r = Reproduction(arm.PAPER, Path("out"), got, claims, 0)
+    r.numbers = arm.derive(r)
+    return render_text(arm.PAPER, r)
+
+
+def test_the_sensitivity_prose_follows_the_verdicts(runs):
+    """The sentences on the start of q_r are chosen by the saturation claim's verdict on
+    each start: flip it and the text says the other thing."""
+    saturating = _rendered(runs)
+    assert "and saturates the torque at the beginning, as the paper says." in saturating
+    assert "One choice shows both remarks" in saturating
+    inter = runs["inter"]
+    never = _sat(inter, np.full((len(inter.dataset.time), 2), 10.0))
+    assert (
+        next(c for c in _checks() if "at the beginning" in c.claim).decide({"inter": never}).holds
+        is False
+    )
+    quiet = _rendered(runs, inter=never)
+    assert "so the torque never reaches the 50 N m limit" in quiet
+    assert "No single choice shows both remarks" in quiet
+    assert "and saturates the torque at the beginning, as the paper says." not in quiet
+    assert "does not saturate the torque at the beginning either" in quiet

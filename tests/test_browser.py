@@ -225,10 +225,11 @@ def test_reproduced_reports_in_the_browser(tmp_path):
     reproduce_paper("arm-admittance", tmp_path / "arm-admittance", mode="replay")
     write_index(tmp_path)
     assert (tmp_path / "arm-admittance" / "report.md").read_text() == first
-    from fixedtime.report.arm_admittance import N_RUNS
+    from fixedtime.report.arm_admittance import PAPER
 
     summary = json.loads((tmp_path / "arm-admittance" / "summary.json").read_text())
-    assert len(summary["runs"]) == N_RUNS and summary["mode"] == "replay"  # the progress total
+    n_runs = PAPER.n_runs(summary["claims_trials"])
+    assert len(summary["runs"]) == n_runs and summary["mode"] == "replay"  # the progress total
     assert summary["reproduce_wall_s"] > summary["render_wall_s"] > 0
     for page in (tmp_path / "index.html", tmp_path / "arm-admittance" / "report.html"):
         check_page(page)

@@ -76,13 +76,13 @@ def test_report_command_refuses_a_tree_without_runs(tmp_path):
 
 
 def test_ctrl_c_in_reproduce_exits_130_and_says_how_to_continue(monkeypatch, tmp_path):
-    from fixedtime.report import arm_admittance
+    from fixedtime.report import paper
 
-    def interrupted(out_dir, runs, claims_trials=0):
+    def interrupted(paper, out_dir, runs, claims_trials=0):
         runs.stage("simulating", "fig2/tsm")
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(arm_admittance, "reproduce", interrupted)
+    monkeypatch.setattr(paper, "reproduce", interrupted)
     r = CliRunner().invoke(
         app, ["reproduce", "arm-admittance", "--out", str(tmp_path), "--no-progress"]
     )

@@ -64,14 +64,14 @@ def _saved_runs(out):
 
     provider = RunSource("arm-admittance", "replay")
     return arm, {
-        name: provider.run(spec.scenario, spec.controller, dict(spec.overrides), out / "runs" / sub)
-        for name, (spec, sub) in arm.RUNS.items()
+        name: provider.run(r.scenario, r.controller, dict(r.overrides), out / "runs" / r.directory)
+        for name, r in arm.RUNS.items()
     }
 
 
 def test_every_held_claim_flips_under_its_breaks_on_the_real_runs(out):
     arm, runs = _saved_runs(out)
-    checks = arm.all_checks({k: r.values for k, r in runs.items()})
+    checks = arm.PAPER.checks({k: r.values for k, r in runs.items()})
     held = [c for c in checks if c.decide(runs).holds]
     assert len(held) >= 8
     for check in held:

@@ -16,9 +16,12 @@ admittance model) use l1 = 1 m and the link-2 length ``l2`` (a documented choice
 
 from __future__ import annotations
 
+import functools
 from typing import ClassVar, NamedTuple
 
+import jax
 import jax.numpy as jnp
+import numpy as np
 from jax import Array
 
 from fixedtime.core.blocks import SignalInfo
@@ -129,6 +132,22 @@ def jacobian_dot(p: ArmParams, q: Array, qd: Array) -> Array:
     row1 = jnp.stack([-p.l1 * ca * ad - p.l2 * cb * bd, -p.l2 * cb * bd], -1)
     row2 = jnp.stack([-p.l1 * sa * ad - p.l2 * sb * bd, -p.l2 * sb * bd], -1)
     return jnp.stack([row1, row2], -2)
+
+
+@jax.jit
+@functools.partial(jax.vmap, in_axes=(None, 0))
+def terms_along(p: ArmParams, q: Array) -> tuple[Array, Array]:
+    """M(q) and G(q) at each row of ``q`` (time, 2), e.g. along a logged run: one
+    compiled call, not an op-by-op vmap."""
+    return mass_matrix(p, q), gravity_vector(p, q)
+
+
+def inertia_bounds(p: ArmParams, n: int = 721) -> tuple[float, float]:
+    """(inf, sup) of the eigenvalues of M over q2 in [0, 2 pi] on ``n`` points (M depends
+    on q2 only): the lambda_min(M), lambda_max(M) of Theorem 1's T1 (eq. 34-35)."""
+    q = jnp.stack([jnp.zeros(n), jnp.linspace(0.0, 2 * jnp.pi, n)], axis=1)
+    ev = np.linalg.eigvalsh(np.asarray(terms_along(p, q)[0]))
+    return float(ev.min()), float(ev.max())
 
 
 class ArmExogenous(NamedTuple):

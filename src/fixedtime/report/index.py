@@ -167,68 +167,73 @@ def index_document(root: Path, summaries: list[dict[str, Any]]) -> Document:
     doc.heading("Overview")
     doc.table(pd.DataFrame(overview))
     for rec in summaries:
-        key = rec["key"]
-        yes, no, na = _counts(rec)
-        doc.heading(f"{key}: {rec['title']}")
-        doc.links([(f"{key} report", f"{key}/report.html", f"{key}/report.md")])
-        doc.text(f"Paper {rec['paper']}. Claims: {yes} held, {no} not held, {na} n/a.")
-        failed = [f"{c['claim']} ({c['source']})" for c in rec["claims"] if c["holds"] is False]
-        if failed:
-            doc.text("Not held:")
-            doc.bullets(failed)
-        flagged = [
-            f"{c['claim']} ({c['source']}): {100 * c['fraction']:.0f} % of {c['trials']} trials"
-            for c in rec["claims"]
-            if c.get("flagged")
-        ]
-        if flagged:
-            doc.text("Flagged (hold at the paper's setting, in under half of the trials):")
-            doc.bullets(flagged)
-        thumbs = []
-        for name in rec["figures"]:
-            size = thumb_size(png_size(root / key / name))
-            thumbs.append((f"{key}/{name}", name.removesuffix(".png"), size))
-        if thumbs:
-            doc.heading("Figures", 3)
-            doc.thumbnails(thumbs)
-        if rec["bounds"]:
-            doc.heading("Settling-time bounds (quick check)", 3)
-            doc.table(
-                pd.DataFrame(
-                    {
-                        "bound": [b["bound"] for b in rec["bounds"]],
-                        "equation": [b["equation"] for b in rec["bounds"]],
-                        "bound [s]": [b["bound_s"] for b in rec["bounds"]],
-                        "worst measured / bound": [b["worst_ratio"] for b in rec["bounds"]],
-                        "holds": ["yes" if b["holds"] else "NO" for b in rec["bounds"]],
-                        "label": [b.get("label", "") for b in rec["bounds"]],
-                        "corrected bound [s]": [
-                            "" if b.get("corrected_s") is None else b["corrected_s"]
-                            for b in rec["bounds"]
-                        ],
-                    }
-                )
-            )
-            doc.text(
-                f"Measured by simulation from {rec['bounds'][0]['points']} initial states in "
-                "1e-6..1e6 (fixedtime bound NAME runs 25), each on the system its proof "
-                "reduces to (scalar, or the n-dimensional law with its vector norms); whether "
-                "the closed loop meets it is decided in the paper's report."
-            )
-        doc.heading("Run times", 3)
-        times = [
-            f"reproduction: {_seconds(rec.get('reproduce_wall_s')) or '?'} s wall"
-            + (
-                f"; last re-render from the saved runs: {_seconds(rec['render_wall_s'])} s"
-                if rec.get("render_wall_s") is not None
-                else ""
-            )
-        ]
-        doc.text("; ".join(times))
-        if rec["runs"]:
-            runs = pd.DataFrame(rec["runs"]).rename(columns={"wall_time_s": "wall [s]"})
-            doc.table(runs)
+        paper_section(doc, root, rec)
     return doc
+
+
+def paper_section(doc: Document, root: Path, rec: dict[str, Any]) -> None:
+    """One paper's section of the index: its claims, figures, bound checks and run times."""
+    key = rec["key"]
+    yes, no, na = _counts(rec)
+    doc.heading(f"{key}: {rec['title']}")
+    doc.links([(f"{key} report", f"{key}/report.html", f"{key}/report.md")])
+    doc.text(f"Paper {rec['paper']}. Claims: {yes} held, {no} not held, {na} n/a.")
+    failed = [f"{c['claim']} ({c['source']})" for c in rec["claims"] if c["holds"] is False]
+    if failed:
+        doc.text("Not held:")
+        doc.bullets(failed)
+    flagged = [
+        f"{c['claim']} ({c['source']}): {100 * c['fraction']:.0f} % of {c['trials']} trials"
+        for c in rec["claims"]
+        if c.get("flagged")
+    ]
+    if flagged:
+        doc.text("Flagged (hold at the paper's setting, in under half of the trials):")
+        doc.bullets(flagged)
+    thumbs = []
+    for name in rec["figures"]:
+        size = thumb_size(png_size(root / key / name))
+        thumbs.append((f"{key}/{name}", name.removesuffix(".png"), size))
+    if thumbs:
+        doc.heading("Figures", 3)
+        doc.thumbnails(thumbs)
+    if rec["bounds"]:
+        doc.heading("Settling-time bounds (quick check)", 3)
+        doc.table(
+            pd.DataFrame(
+                {
+                    "bound": [b["bound"] for b in rec["bounds"]],
+                    "equation": [b["equation"] for b in rec["bounds"]],
+                    "bound [s]": [b["bound_s"] for b in rec["bounds"]],
+                    "worst measured / bound": [b["worst_ratio"] for b in rec["bounds"]],
+                    "holds": ["yes" if b["holds"] else "NO" for b in rec["bounds"]],
+                    "label": [b.get("label", "") for b in rec["bounds"]],
+                    "corrected bound [s]": [
+                        "" if b.get("corrected_s") is None else b["corrected_s"]
+                        for b in rec["bounds"]
+                    ],
+                }
+            )
+        )
+        doc.text(
+            f"Measured by simulation from {rec['bounds'][0]['points']} initial states in "
+            "1e-6..1e6 (fixedtime bound NAME runs 25), each on the system its proof "
+            "reduces to (scalar, or the n-dimensional law with its vector norms); whether "
+            "the closed loop meets it is decided in the paper's report."
+        )
+    doc.heading("Run times", 3)
+    times = [
+        f"reproduction: {_seconds(rec.get('reproduce_wall_s')) or '?'} s wall"
+        + (
+            f"; last re-render from the saved runs: {_seconds(rec['render_wall_s'])} s"
+            if rec.get("render_wall_s") is not None
+            else ""
+        )
+    ]
+    doc.text("; ".join(times))
+    if rec["runs"]:
+        runs = pd.DataFrame(rec["runs"]).rename(columns={"wall_time_s": "wall [s]"})
+        doc.table(runs)
 
 
 def write_index(root: str | Path) -> tuple[Path, Path] | None:
