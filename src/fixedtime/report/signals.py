@@ -102,8 +102,9 @@ def scaled(run: Run, var: str, factor: float) -> TrialRun:
     return perturb(run, **{var: np.asarray(run.dataset[var].values, float) * factor})
 
 
-def offset_after(run: Run, var: str, t0: float, value: float) -> TrialRun:
-    """``var + value`` from ``t0`` on (``var`` with time as its first dimension)."""
+def offset_after(run: Run, var: str, t0: float, value: float | np.ndarray) -> TrialRun:
+    """``var + value`` from ``t0`` on (``var`` with time as its first dimension; an array
+    ``value`` broadcasts over the dimensions after time, e.g. one value per component)."""
     vals = np.asarray(run.dataset[var].values, float).copy()
     vals[time_of(run) >= t0] += value
     return perturb(run, **{var: vals})
