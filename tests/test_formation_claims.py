@@ -1,6 +1,7 @@
-"""The formation report's claims (report/formation.py) on synthetic runs: each holds where
-it should and flips under its ``breaks``; the tables read follower-shaped runs. Fast: no
-closed-loop simulation (the real runs are in tests/test_reproduce_formation.py, slow)."""
+"""The formation report's claims (report/formation_claims.py) on synthetic runs: each holds
+where it should and flips under its ``breaks``; the tables read follower-shaped runs; the
+prose follows the verdicts. Fast: no closed-loop simulation (the real runs are in
+tests/test_reproduce_formation.py, slow)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,10 @@ import xarray as xr
 
 from fixedtime.plants.spacecraft import tetrahedron_offsets
 from fixedtime.report import formation as rep
+from fixedtime.report import formation_claims as fc
 from fixedtime.report.claims import TrialRun, mutation_flips
+from fixedtime.report.paper import Reproduction, render_text
+from fixedtime.report.registry import PAPERS
 from fixedtime.report.reproduce import REPRODUCTIONS
 
 T = np.round(np.arange(0.0, 150.0 + 1e-9, 0.5), 10)
@@ -65,11 +69,26 @@ def _synthetic(batch: int | None = None) -> xr.Dataset:
 VALUES = {"apex_height": "printed"}
 
 
+def _prose(r: Reproduction) -> str:
+    """The rendered template with its lines joined as the report's paragraphs join them."""
+    return " ".join(render_text(rep.PAPER, r).split())
+
+
+def _reproduction(runs: dict, path) -> Reproduction:
+    """The reproduction of the paper on ``runs``: its claims decided, its numbers derived."""
+    claims = [c.decide(runs) for c in fc.checks()]
+    r = Reproduction(rep.PAPER, path, runs, claims, claims_trials=0)
+    r.numbers = dict(rep.derive(r))
+    return r
+
+
 def test_registered_for_reproduce():
     assert REPRODUCTIONS["formation"] == "fixedtime.report.formation"
+    assert PAPERS["formation"] is rep.PAPER
+    assert rep.PAPER.n_runs(claims_trials=0) == 5 and rep.PAPER.n_runs(claims_trials=2) == 6
 
 
-@pytest.mark.parametrize("check", rep.checks(), ids=lambda c: c.claim[:50])
+@pytest.mark.parametrize("check", fc.checks(), ids=lambda c: c.claim[:50])
 def test_every_check_holds_on_the_synthetic_run_and_flips_under_its_breaks(check):
     runs = {"figs": TrialRun(_synthetic(), VALUES)}
     assert mutation_flips(check, runs) == (True, False), check.claim
@@ -79,31 +98,53 @@ def test_every_check_holds_on_the_synthetic_run_and_flips_under_its_breaks(check
 
 def test_claims_read_the_paper_numbers():
     runs = {"figs": TrialRun(_synthetic(), VALUES)}
-    by = {c.claim: c.value(runs) for c in rep.checks()}
-    att = by[f"Attitude errors fall below {rep.ATT_TOL:g} deg within {rep.ATT_BY:g} s"]
-    assert 23.0 <= att <= 25.0
-    pos = by[f"Position errors converge within {rep.POS_BY:g} s"]
-    assert 80.0 <= pos <= 86.0
-    assert by["S4 is the least accurate in position (steady state)"] == pytest.approx(
-        1.577, rel=1e-3
-    )
+    by = {c.claim: c.value(runs) for c in fc.checks()}
+    assert set(by) == set(fc.CLAIMS.values())
+    assert 23.0 <= by[fc.CLAIMS["att_within"]] <= 25.0
+    assert 80.0 <= by[fc.CLAIMS["pos_within"]] <= 86.0
+    assert by[fc.CLAIMS["s4_least"]] == pytest.approx(1.577, rel=1e-3)
 
 
-def test_tables_read_follower_shaped_runs():
-    run = TrialRun(_synthetic(), VALUES)
-    fol = rep.followers_frame(run)
+def test_tables_read_follower_shaped_runs(tmp_path):
+    runs = {
+        "figs": TrialRun(_synthetic(), VALUES),
+        "ablation": TrialRun(_synthetic(batch=3), VALUES),
+        "montecarlo": TrialRun(_synthetic(batch=2), VALUES),
+    }
+    r = _reproduction(runs, tmp_path)
+    fol = rep.followers_table(r)
     assert list(fol.follower) == ["S1", "S2", "S3", "S4"]
     np.testing.assert_allclose(fol["norm(R(0) - R_f) [m]"], [1, 1, 1, 3])
-    th = rep.theorem3_frame(run)
+    th = rep.theorem3_table(r)
     assert len(th) == 4 and (th["max norm(S_i) after 30 s"] > 0).all()
-    abl = rep.ablation_frame(TrialRun(_synthetic(batch=3), VALUES))
+    assert rep.bounds_table(r).bound.str.contains("Theorem 3").all()
+    abl = rep.ablation_table(r)
     assert list(abl.variant) == [rep.VARIANT_NAMES[k] for k in list(rep.VARIANT_NAMES)[:3]]
-    mc = rep.montecarlo_frame(_synthetic(batch=2))
+    mc = rep.montecarlo_table(r)
     assert (mc.trials == 2).all()
+    assert mc.set_index("quantity").loc["share completed", "mean"] == 1.0
 
 
-def test_delay_condition_fails_over_the_whole_matrices_and_holds_per_block():
-    c = rep.delay_condition()
-    # lmin(k_ij) = 4, lmax(k_j1) = 5: 16 (0.9) - 25 < 0; blocks 16 (0.9) - 4, 100 (0.9) - 25
-    assert c["whole matrices"] == pytest.approx(16 * 0.9 - 25)
-    assert c["attitude block"] > 0 and c["translation block"] > 0
+def test_the_prose_follows_the_verdicts(tmp_path):
+    """The sentence on the 30 s timeline is chosen by its claims: the same template says
+    "within" on a run that meets it and "not both within" once ``breaks`` violates it."""
+    runs = {"figs": TrialRun(_synthetic(), VALUES)}
+    check = next(c for c in fc.checks() if c.claim == fc.CLAIMS["att_within"])
+    held = _prose(_reproduction(runs, tmp_path))
+    assert "s on, within the 30 s the paper states." in held
+    assert "inside both bounds of Sec. 4" in held
+    broken = _reproduction(dict(check.breaks(runs)), tmp_path)
+    assert broken.by_claim[check.claim].holds is False
+    text = _prose(broken)
+    assert "not both within the 30 s the paper states." in text
+    assert "s on, within the 30 s the paper states." not in text
+    steady = next(c for c in fc.checks() if c.claim == fc.CLAIMS["att_steady"])
+    scaled = _prose(_reproduction(dict(steady.breaks(runs)), tmp_path))
+    assert "not inside both bounds of Sec. 4" in scaled
+
+
+def test_the_delay_sentence_follows_the_margins(tmp_path):
+    r = _reproduction({"figs": TrialRun(_synthetic(), VALUES)}, tmp_path)
+    assert "gains break it (the notes' reading); per block it holds." in _prose(r)
+    r.numbers["delay"] = {k: abs(v) for k, v in r.numbers["delay"].items()}
+    assert "gains meet it" in _prose(r)

@@ -82,11 +82,12 @@ def test_measured_numbers_are_the_papers_steady_state_not_its_timeline(out):
 
 
 def test_every_held_claim_flips_under_its_breaks_on_the_real_runs(out):
-    from fixedtime.report import formation as rep
+    from fixedtime.report import formation, formation_claims
+    from fixedtime.report.paper import gather
     from fixedtime.report.runs import RunSource
 
-    runs = rep.gather(RunSource("formation", "replay"), out / "runs")
-    held = [c for c in rep.checks() if c.decide(runs).holds]
+    runs = gather(formation.PAPER, RunSource("formation", "replay"), out / "runs")
+    held = [c for c in formation_claims.checks() if c.decide(runs).holds]
     assert len(held) >= 5
     for check in held:
         assert mutation_flips(check, runs) == (True, False), check.claim
