@@ -225,16 +225,10 @@ def montecarlo_table(r: Reproduction) -> pd.DataFrame:
     n = ds.sizes["trial"]
     df = pd.DataFrame(summary_row(TrialRun(ds.isel(trial=k), {})) for k in range(n))
     status = np.array([str(x) for x in np.atleast_1d(np.asarray(ds["exit_status"].values))])
+    stats = {"mean": np.nanmean, "sd": np.nanstd, "min": np.nanmin, "max": np.nanmax}
     out = [
-        {
-            "quantity": col,
-            "mean": np.nanmean(x),
-            "sd": np.nanstd(x),
-            "min": np.nanmin(x),
-            "max": np.nanmax(x),
-            "trials": n,
-        }
-        for col, x in ((c, df[c].to_numpy(float)) for c in df.columns)
+        {"quantity": col, **{k: f(df[col].to_numpy(float)) for k, f in stats.items()}, "trials": n}
+        for col in df.columns
     ]
     steady = df["steady max abs(Phi) [deg]"].to_numpy(float)
     shares = {
