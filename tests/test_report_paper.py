@@ -191,3 +191,14 @@ def test_shared_perturbations() -> None:
     assert np.allclose(w - t, [0, 0, 1, 1, 1, 0, 0, 0, 0, 0, 0])
     assert first_time(t >= 0.5, t) == 0.5 and np.isnan(first_time(t < 0.5, t))
     assert ratio(1.0, 2.0) == 0.5 and np.isnan(ratio(1.0, 0.0))
+
+
+def test_retimed_signals_keep_their_dimension_order() -> None:
+    """A batch's signal with ``trial`` before ``time`` is stretched and delayed per trial."""
+    t = np.linspace(0.0, 1.0, 11)
+    x = np.stack([t, 2 * t, 3 * t])  # (trial, time)
+    run = TrialRun(xr.Dataset({"x": (("trial", "time"), x)}, coords={"time": t}), {})
+    s = stretched(run, "x", 2.0).dataset.x
+    assert s.dims == ("trial", "time") and np.allclose(s.values, x / 2)
+    d = delayed(run, "x", 0.5).dataset.x
+    assert d.dims == ("trial", "time") and np.allclose(d.values[2], 3 * np.clip(t - 0.5, 0, None))

@@ -76,16 +76,23 @@ def interp_time(run: Run, var: str, source_t: np.ndarray) -> np.ndarray:
     return out.reshape(vals.shape)
 
 
+def played_at(run: Run, var: str, source_t: np.ndarray) -> xr.DataArray:
+    """``var`` resampled at ``source_t`` (:func:`interp_time`) in its own dimension order
+    (a batch's ``trial`` may come before ``time``)."""
+    da = run.dataset[var]
+    return da.transpose("time", ...).copy(data=interp_time(run, var, source_t)).transpose(*da.dims)
+
+
 def stretched(run: Run, names: str | Sequence[str], factor: float) -> TrialRun:
     """``x(t / factor)`` for each signal of ``names``: the same transient, ``factor`` times
     slower."""
     names = (names,) if isinstance(names, str) else tuple(names)
-    return perturb(run, **{n: interp_time(run, n, time_of(run) / factor) for n in names})
+    return perturb(run, **{n: played_at(run, n, time_of(run) / factor) for n in names})
 
 
 def delayed(run: Run, var: str, delay: float) -> TrialRun:
     """``var(t - delay)``, held at its initial value before ``delay``."""
-    return perturb(run, **{var: interp_time(run, var, time_of(run) - delay)})
+    return perturb(run, **{var: played_at(run, var, time_of(run) - delay)})
 
 
 def windowed(run: Run, var: str, lo: float, hi: float, f: Callable) -> TrialRun:
