@@ -23,7 +23,6 @@ PAPERS: dict[str, Paper] = {}
 # ``N_RUNS`` instead of a Paper: key -> (module, cold wall time [s], two papers at a time on
 # the 2-core reference machine, docs/benchmarks.md). An entry goes when its paper is a Paper.
 _MODULE_ONLY: dict[str, tuple[str, float]] = {
-    "quadrotor": ("fixedtime.report.quadrotor", 254.0),
     "space-manipulator": ("fixedtime.report.space_manipulator", 260.0),
     "uvms": ("fixedtime.report.uvms", 197.0),
 }
