@@ -1,5 +1,6 @@
 """Every claim of the quadrotor report can fail: on synthetic runs where it holds, its
-``breaks`` flips the verdict (a mutation test); degenerate runs give a verdict, not a crash."""
+``breaks`` flips the verdict (a mutation test); degenerate runs give a verdict, not a crash;
+the report's sentences follow the verdicts."""
 
 from __future__ import annotations
 
@@ -9,8 +10,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from fixedtime.report import quadrotor as q
+from fixedtime.report import quadrotor_claims as q
 from fixedtime.report.claims import TrialRun, mutation_flips
+from fixedtime.report.paper import Reproduction, render_text
+from fixedtime.report.quadrotor import PAPER
 
 T = np.round(np.arange(0.0, 20.0 + 1e-9, 0.01), 10)
 STEPS = (0.0, 2.5, 13.0, 16.5)
@@ -34,6 +37,7 @@ def _ds(e: np.ndarray, d_hat=None, d_true=None, u=None) -> xr.Dataset:
     u = np.c_[np.full(n, 8.0), 1e-3 * np.sin(T), np.zeros((n, 2))] if u is None else u
     ds["u"] = (("time", "u_component"), u)
     ds["exit_status"] = "completed"
+    ds["stop_time"] = float(T[-1])
     return ds
 
 
@@ -79,9 +83,21 @@ def _fig6() -> dict[str, TrialRun]:
     return {"fig6": TrialRun(_ds(e), {})}
 
 
+def _rates() -> dict[str, TrialRun]:
+    """The discretisation runs the rate claim's note cites: forward Euler stops early, the
+    filtering TD chatters."""
+    out = {}
+    for k in q.FORWARD_EULER:
+        ds = _ds(np.zeros((T.size, 4)))
+        out[k] = TrialRun(ds.assign(exit_status="non-finite state", stop_time=0.05), {})
+    u = np.c_[np.full(T.size, 8.0), 0.3 * np.sin(2 * np.pi * 20 * T), np.zeros((T.size, 2))]
+    out[q.FILTERING_TD] = TrialRun(_ds(np.zeros((T.size, 4)), u=u), {})
+    return out
+
+
 @functools.cache
 def _cached() -> dict[str, TrialRun]:
-    return {**_tracking(False), **_tracking(True), **_table1(), **_fig6()}
+    return {**_tracking(False), **_tracking(True), **_table1(), **_fig6(), **_rates()}
 
 
 def _all_runs() -> dict[str, TrialRun]:
@@ -89,8 +105,7 @@ def _all_runs() -> dict[str, TrialRun]:
 
 
 def _checks():
-    rows = [{"configuration": "x", "exit": "completed", "stop time [s]": 20.0}] * 3
-    return q.all_checks(rows)
+    return q.all_checks({})
 
 
 @pytest.mark.parametrize("check", _checks(), ids=lambda c: c.claim[:70])
@@ -128,3 +143,42 @@ def test_degenerate_runs_give_a_verdict():
         "The closed loop runs at the paper's 200 Hz with Table 2 gains",
     ):
         assert decided[name].holds is False and np.isnan(decided[name].ours)
+
+
+NUMBERS = {  # what PAPER.derive gives on the real runs, for the prose
+    "cmd_peak": 16.8,
+    "thrust_limit": 30.0,
+    "failure_time": 10.0,
+    "matched_gains": {"c1": 12.2, "c2": 26.5, "c1_r": 101.2, "c2_r": 121.5},
+    "table1_ratio": 0.02,
+    "steps": "0, 2.5, 13 and 16.5",
+    "forward_exits": ["non-finite state", "non-finite state"],
+    "forward_stops": True,
+    "forward_stop_s": 0.095,
+    "filtering_td_std": 12.7,
+    "chatter_std": 0.05,
+    "matched_saturate": True,
+    "table4_nftbs_yaw_growth": 7.8e4,
+}
+
+
+def _prose(runs: dict[str, TrialRun]) -> str:
+    claims = [c.decide(runs) for c in _checks()]
+    r = Reproduction(PAPER, PAPER.templates, runs, claims, 0, numbers=dict(NUMBERS))
+    return " ".join(render_text(PAPER, r).split())
+
+
+def test_the_sentences_follow_the_verdicts():
+    """The rate claim holds on the synthetic runs and the report calls the loop quiet; its
+    ``breaks`` flips the verdict and the sentence with it (and the Table 4 ratio's)."""
+    rate = next(c for c in _checks() if c.claim.startswith("The closed loop runs"))
+    runs = _all_runs()
+    assert rate.decide(runs).holds
+    quiet = "(both ours) the loop is quiet, because"
+    assert quiet in _prose(runs) and "the loop is not quiet" not in _prose(runs)
+    broken = _prose(rate.breaks(runs))
+    assert quiet not in broken and "(both ours) the loop is not quiet (std tau_1" in broken
+
+    half = next(c for c in _checks() if c.claim.endswith("less than half of NFTBS's"))
+    assert half.decide(runs).holds and "and still FTDOB-NFTBS's e_p3 is under half" in _prose(runs)
+    assert "which is why FTDOB-NFTBS's e_p3 is not under half" in _prose(half.breaks(runs))

@@ -7,7 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fixedtime.report import quadrotor as q
+from fixedtime.report import quadrotor_claims as q
+from fixedtime.report.paper import gather
+from fixedtime.report.quadrotor import PAPER
 from fixedtime.report.reproduce import reproduce_paper
 from fixedtime.report.runs import RunSource
 
@@ -33,16 +35,9 @@ def test_quadrotor_reproduction(tmp_path):
     assert claims["The closed loop runs at the paper's 200 Hz with Table 2 gains"].holds
 
     # every held claim's breaks flips it on the real runs (replayed, not simulated)
-    provider = RunSource("quadrotor", mode="replay")
-    rdir = out / "runs"
-    named = {"table1": provider.run("quadrotor/table1", "nftbs", {"case": "all"}, rdir / "table1")}
-    named["fig6"] = provider.run("quadrotor/fig6", "nftbs", {"case": "all"}, rdir / "fig6")
-    for tag, sc in (("t3", "table3"), ("t4", "table4")):
-        for c in q.ALL_CONTROLLERS:
-            named[f"{tag}/{c}"] = provider.run(f"quadrotor/{sc}", c, {}, rdir / sc / c)
-    rows = pd.read_csv(out / "rate_200Hz.csv").to_dict("records")
+    named = gather(PAPER, RunSource("quadrotor", mode="replay"), out / "runs")
     held = 0
-    for check in q.all_checks(rows):
+    for check in q.all_checks({k: r.values for k, r in named.items()}):
         if check.rule.holds(check.value(named)):
             held += 1
             assert not check.rule.holds(check.value(check.breaks(named))), check.claim
