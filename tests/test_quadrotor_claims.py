@@ -148,7 +148,6 @@ def test_degenerate_runs_give_a_verdict():
 NUMBERS = {  # what PAPER.derive gives on the real runs, for the prose
     "cmd_peak": 16.8,
     "thrust_limit": 30.0,
-    "failure_time": 10.0,
     "matched_gains": {"c1": 12.2, "c2": 26.5, "c1_r": 101.2, "c2_r": 121.5},
     "table1_ratio": 0.02,
     "steps": "0, 2.5, 13 and 16.5",

@@ -299,15 +299,13 @@ def derive(r: Reproduction) -> dict[str, Any]:
     ds = r.runs[claims.RATE_RUN].dataset
     tf = float(v["failure_time"])
     t1 = table1(r)
-    rates = {k: r.runs[k].dataset for k in RATE_CONFIGS}
-    fwd = [rates[k] for k in claims.FORWARD_EULER]
+    fwd = [r.runs[k].dataset for k in claims.FORWARD_EULER]
     matched = [c for c in claims.ALL_CONTROLLERS if c.endswith("matched")]
     t4 = comparison_table(r, "t4").set_index("controller")
-    pub_nftbs = claims.TABLE4_PUBLISHED
+    pub = claims.TABLE4_PUBLISHED
     return {
         "cmd_peak": float(np.abs(ds.thrust_cmd.sel(time=slice(tf, None))).max()),
         "thrust_limit": input_limits(v)[0],
-        "failure_time": tf,
         "matched_gains": {k: BS_MATCHED[k][0] for k in ("c1", "c2", "c1_r", "c2_r")},
         "table1_ratio": float(t1[t1.metric == "e_p1_avg [m^2]"].ratio.max()),
         "steps": _and([f"{float(s):g}" for s in r.values["t4/ftdob-nftbs"]["step_times"]]),
@@ -319,11 +317,18 @@ def derive(r: Reproduction) -> dict[str, Any]:
         "matched_saturate": bool(
             (t4.loc[[LABEL[c] for c in matched], "u_f at limit [%]"] > 0).all()
         ),
-        "table4_nftbs_yaw_growth": pub_nftbs["e_psi3_avg [deg^2]"][3]
-        / pub_nftbs["e_psi2_avg [deg^2]"][3],
+        "table4_nftbs_yaw_growth": pub["e_psi3_avg [deg^2]"][3] / pub["e_psi2_avg [deg^2]"][3],
     }
 
 
+TABLES = {  # key (and CSV name) -> table
+    "table1": table1,
+    "table3": lambda r: table34(r, "t3", claims.TABLE3_PUBLISHED),
+    "table4": lambda r: table34(r, "t4", claims.TABLE4_PUBLISHED),
+    "table3_compare": lambda r: comparison_table(r, "t3"),
+    "table4_compare": lambda r: comparison_table(r, "t4"),
+    "fig6_fairness": fairness_table,
+}
 PAPER = register_paper(
     Paper(
         key="quadrotor",
@@ -334,28 +339,7 @@ PAPER = register_paper(
         template="quadrotor.md.j2",
         figures=FIGURES,
         tables=[
-            Table(key="table1", build=table1, csv="table1.csv"),
-            Table(
-                key="table3",
-                build=lambda r: table34(r, "t3", claims.TABLE3_PUBLISHED),
-                csv="table3.csv",
-            ),
-            Table(
-                key="table4",
-                build=lambda r: table34(r, "t4", claims.TABLE4_PUBLISHED),
-                csv="table4.csv",
-            ),
-            Table(
-                key="table3_compare",
-                build=lambda r: comparison_table(r, "t3"),
-                csv="table3_compare.csv",
-            ),
-            Table(
-                key="table4_compare",
-                build=lambda r: comparison_table(r, "t4"),
-                csv="table4_compare.csv",
-            ),
-            Table(key="fig6_fairness", build=fairness_table, csv="fig6_fairness.csv"),
+            *(Table(key=k, build=f, csv=f"{k}.csv") for k, f in TABLES.items()),
             Table(key="rates", build=rate_table, csv="rate_200Hz.csv"),
         ],
         derive=derive,
