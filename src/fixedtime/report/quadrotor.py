@@ -25,7 +25,7 @@ from fixedtime.report import quadrotor_claims as claims  # noqa: E402
 from fixedtime.report.claims import Run  # noqa: E402
 from fixedtime.report.paper import Paper, PaperRun, Reproduction, Table  # noqa: E402
 from fixedtime.report.registry import register_paper  # noqa: E402
-from fixedtime.scenarios.quadrotor import BS_MATCHED  # noqa: E402
+from fixedtime.scenarios.quadrotor import BS_MATCHED, model_params  # noqa: E402
 
 LABEL = claims.LABEL
 _KHZ = {"control_dt": 1e-3, "dt": 1e-3}
@@ -67,8 +67,8 @@ RUNS: dict[str, PaperRun] = {
 
 
 def input_limits(values: Mapping[str, Any]) -> tuple[float, ...]:
-    """[u_f max, tau max] (N, N m): the saturation bounds of eq. 2."""
-    return tuple(float(x) for x in (values["u_f_max"], *values["tau_max"]))
+    """[u_f max, tau max] (N, N m): the saturation bounds of eq. 2 of the run's vehicle."""
+    return model_params(values).input_limit
 
 
 # ----------------------------------------------------------------------------- tables
@@ -249,7 +249,7 @@ def figure_fig6(r: Reproduction) -> plt.Figure:
 def figure_observer(r: Reproduction, name: str, title: str) -> plt.Figure:
     """Figs. 7, 10: FTDO output z_eta3 beside the true total disturbance Delta_eta and the
     extra disturbance d_eta / m."""
-    ds, mass = r.runs[name].dataset, float(r.values[name]["mass"])
+    ds, mass = r.runs[name].dataset, model_params(r.values[name]).m
     fig, axes = _time_panels(3, title)
     for j, c in enumerate("xyz"):
         axes[j].plot(ds.time, ds.d_true_eta.values[:, j], "r", lw=1.2, label="true total Delta")
