@@ -154,6 +154,33 @@ def test_an_unknown_table_or_claim_in_the_template_is_an_error(tmp_path: Path) -
         reproduce(p, tmp_path / "out", FakeSource(6.0))
 
 
+def test_derived_runs_are_decided_like_the_others(tmp_path: Path) -> None:
+    """A run derived from the gathered ones (the decay made slower) is read by the checks;
+    its spread spec counts among the runs re-run over the claims distribution."""
+    from dataclasses import replace
+
+    from fixedtime.report.spread import RunSpec
+
+    slow = replace(
+        checks(None)[0],
+        claim="The slow error settles within 1 s",
+        needs=("slow",),
+        measure=lambda r: settle({"decay": r["slow"]}),
+        breaks=lambda r: {**r, "slow": stretched(r["slow"], "e", 10.0)},
+    )
+    spec = RunSpec("tiny/decay", "none", {"rate": 3.0})
+    for factor, holds in ((1.5, True), (3.0, False)):  # settles at 0.75 s, 1.5 s
+        p = replace(
+            paper(tmp_path),
+            checks=lambda values: [*checks(values), slow],
+            derived=lambda got, f=factor: {"slow": stretched(got["decay"], "e", f)},
+            derived_spread={"slow": spec},
+        )
+        summary = reproduce(p, tmp_path / "out", FakeSource(6.0), claims_trials=0)
+        assert [c.holds for c in summary.claims] == [True, holds]
+    assert p.spread_runs == {"slow": spec} and p.n_runs(0) == 1 and p.n_runs(8) == 2
+
+
 def test_blocks_become_headings_bullets_images_and_paragraphs() -> None:
     doc = Document("t")
     for block in ("### A heading", "- one\n- two\n  continued", "![cap](f.png)", "a\nb"):

@@ -13,6 +13,10 @@ A :class:`Paper` says everything a reproduction does; nothing else is written pe
 - ``tables``: :class:`Table` s (a key the template names, a function of the
   :class:`Reproduction` giving a DataFrame, and the CSV file written, if any).
 - ``published``: the paper's printed numbers (cells of its tables), for checks and tables.
+- ``derived``: optional, a function of the gathered runs (name -> run) giving further
+  runs by name that the checks, figures and tables read like the others (a batched run
+  split per trial, an analysis sweep); ``derived_spread``: the :class:`RunSpec` each such
+  run is re-run as over the claims distribution.
 - ``derive``: optional, a function of the :class:`Reproduction` giving further numbers
   (name -> value) for tables and prose (e.g. a bound computed from the plant).
 - ``template``: the prose, a Jinja2 template in ``report/templates/<key>.md.j2``.
@@ -103,6 +107,8 @@ class Paper:
     tables: Sequence[Table] = ()
     published: Mapping[str, Any] = field(default_factory=dict)
     derive: Callable[[Reproduction], Mapping[str, Any]] | None = None
+    derived: Callable[[Mapping[str, Any]], Mapping[str, Any]] | None = None
+    derived_spread: Mapping[str, RunSpec] = field(default_factory=dict)
     cold_wall_s: float = 0.0
     dpi: int = 110
     templates: Path = TEMPLATES
@@ -111,7 +117,7 @@ class Paper:
     @property
     def spread_runs(self) -> dict[str, RunSpec]:
         """The runs re-run over the claims distribution, by name."""
-        return {n: r.spec for n, r in self.runs.items() if r.spread}
+        return {**{n: r.spec for n, r in self.runs.items() if r.spread}, **self.derived_spread}
 
     def n_runs(self, claims_trials: int) -> int:
         """Runs of one reproduction (the progress total): each run, and each spread run's
@@ -145,7 +151,8 @@ class Reproduction:
 
 
 def gather(paper: Paper, runs: Any, runs_dir: Path) -> dict[str, Any]:
-    """Every run of ``paper`` from the :class:`~fixedtime.report.runs.RunSource`, in order."""
+    """Every run of ``paper`` from the :class:`~fixedtime.report.runs.RunSource`, in order,
+    then its ``derived`` runs."""
     from fixedtime.scenarios.registry import get_scenario, resolve
 
     got: dict[str, Any] = {}
@@ -158,6 +165,9 @@ def gather(paper: Paper, runs: Any, runs_dir: Path) -> dict[str, Any]:
         ds = runs.montecarlo(r.scenario, r.trials, out, **kwargs)
         values = resolve(get_scenario(r.scenario), r.controller, r.overrides)
         got[name] = TrialRun(ds, values)
+    if paper.derived is not None:
+        runs.stage("analysing", "derived runs")
+        got.update(paper.derived(got))
     return got
 
 
