@@ -1,6 +1,7 @@
-"""UVMS report claims (report/uvms.py) on synthetic runs: each holds where it should, and
-flips under its ``breaks``; the reaching-phase bounds; the sliding sweep; the scenarios'
-samplers and truth. Fast: no closed-loop simulation of the full plant."""
+"""UVMS report claims (report/uvms_claims.py) on synthetic runs: each holds where it should,
+and flips under its ``breaks``, and the report's sentences follow the verdicts; the
+reaching-phase bounds; the sliding sweep; the scenarios' samplers and truth. Fast: no
+closed-loop simulation of the full plant."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import xarray as xr
 from fixedtime.bounds import SYSTEMS, UvmsReaching
 from fixedtime.core.validate import ParameterError
 from fixedtime.report import uvms as rep
+from fixedtime.report import uvms_claims as uc
 from fixedtime.report.claims import TrialRun, mutation_flips
 from fixedtime.scenarios import uvms as sc
 from fixedtime.scenarios.registry import get_scenario, prepare, resolve
@@ -52,7 +54,7 @@ def _t3_run(a: float) -> TrialRun:
 
 
 def _sweep_run(settle: float = 3.0, reach: float = 1.0, obs: float = 1.5) -> TrialRun:
-    xs, xr_, xo = np.asarray(rep.SWEEP), np.logspace(-6, 6, 13), np.asarray(rep.OBS_SWEEP)
+    xs, xr_, xo = np.asarray(uc.SWEEP), np.logspace(-6, 6, 13), np.asarray(uc.OBS_SWEEP)
     ds = xr.Dataset(
         {
             "settle": ("settle_x0", np.full(len(xs), settle)),
@@ -65,7 +67,7 @@ def _sweep_run(settle: float = 3.0, reach: float = 1.0, obs: float = 1.5) -> Tri
 
 
 def _runs() -> dict[str, TrialRun]:
-    runs: dict[str, TrialRun] = {n: _ic_run() for n in rep.IC_NAMES}
+    runs: dict[str, TrialRun] = {n: _ic_run() for n in uc.IC_NAMES}
     for c, a in (("ftdo-ismc", 0.1), ("ntsmc", 0.2), ("bsmc", 0.3)):
         runs[f"t3-{c}"] = _t3_run(a)
     runs["t3-ntsmc-sign"], runs["t3-bsmc-sign"] = _t3_run(0.25), _t3_run(0.35)
@@ -73,7 +75,7 @@ def _runs() -> dict[str, TrialRun]:
     return runs
 
 
-CHECKS = rep.all_checks({"ics": VALUES})
+CHECKS = uc.checks({"ics": VALUES})
 
 
 def test_every_claim_has_a_breaks_and_the_names_are_unique():
@@ -96,6 +98,30 @@ def test_rules_follow_the_words():
     assert spread.rule.holds(0.25) and not spread.rule.holds(0.26)
 
 
+TOTAL = "Total time (theorem, L83, L101): the settling of e1 is bounded independently of e1(0)"
+
+
+@pytest.mark.parametrize("broken", [False, True])
+def test_the_fixed_time_sentence_follows_the_total_time_verdict(tmp_path, broken):
+    """The report says the total time is NOT fixed-time exactly when that claim fails:
+    the synthetic sweep is flat (holds), its ``breaks`` makes e1's settling grow."""
+    from fixedtime.report.paper import Reproduction, render_text
+
+    runs = _runs()
+    total = next(c for c in CHECKS if c.claim == TOTAL)
+    if broken:
+        runs = {**runs, **total.breaks(runs)}
+    claims = [c.decide(runs) for c in CHECKS]
+    r = Reproduction(rep.PAPER, tmp_path, runs, claims, claims_trials=0)
+    r.numbers = rep.numbers(r)
+    text = " ".join(render_text(rep.PAPER, r).split())
+    assert r.by_claim[TOTAL].holds is not broken
+    assert ("So the total time is NOT fixed-time" in text) is broken
+    assert ("So the total time is fixed-time over the sweep" in text) is not broken
+    assert "ITAE/IAE = 5.99, 6.03, 6.03 s: they imply a leftover error" in text
+    assert "the time saturates (fixed-time behaviour), but above the 1 s of L137" in text
+
+
 def test_degenerate_runs_do_not_hold():
     runs = _runs()
     bad = dict(runs)
@@ -107,7 +133,7 @@ def test_degenerate_runs_do_not_hold():
 def test_nearly_identical_fails_for_the_notes_times():
     """1.3 / 3.1 / 3.8 s (notes Sec. 7.3) is not 'nearly identical' under the stated rule."""
     ts = np.array([1.33, 3.07, 3.76])
-    assert (ts.max() - ts.min()) / ts.mean() > rep.SPREAD_TOL
+    assert (ts.max() - ts.min()) / ts.mean() > uc.SPREAD_TOL
 
 
 # ----------------------------------------------------------------------------- bounds
@@ -153,7 +179,7 @@ def test_observer_sweep_is_fixed_time_but_not_within_one_second():
     1 s of L137 only for large errors, and a smaller kappa4 (sign term below sup |d'| = 1)
     no longer settles."""
     t = rep.observer_sweep(VALUES)
-    e = np.asarray(rep.OBS_SWEEP)
+    e = np.asarray(uc.OBS_SWEEP)
     hi = e >= e.max() / 100.0
     assert np.polyfit(np.log(e[hi]), np.log(t[hi]), 1)[0] < 0.05
     assert 1.2 < np.nanmax(t) < 2.0

@@ -25,7 +25,6 @@ PAPERS: dict[str, Paper] = {}
 _MODULE_ONLY: dict[str, tuple[str, float]] = {
     "quadrotor": ("fixedtime.report.quadrotor", 254.0),
     "space-manipulator": ("fixedtime.report.space_manipulator", 260.0),
-    "uvms": ("fixedtime.report.uvms", 197.0),
 }
 
 
