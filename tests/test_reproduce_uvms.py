@@ -66,11 +66,12 @@ def test_sweep_spans_four_decades_and_grows(out):
 
 
 def test_every_held_claim_flips_under_its_breaks_on_the_real_runs(out):
-    from fixedtime.report import uvms as rep
+    from fixedtime.report.paper import gather
     from fixedtime.report.runs import RunSource
+    from fixedtime.report.uvms import PAPER
 
-    runs, _ = rep.gather(RunSource("uvms", "replay"), out / "runs")
-    checks = rep.all_checks({"ics": runs["ics"].values})
+    runs = gather(PAPER, RunSource("uvms", "replay"), out / "runs")
+    checks = PAPER.checks({k: r.values for k, r in runs.items()})
     held = [c for c in checks if c.decide(runs).holds]
     assert len(held) >= 8
     for check in held:

@@ -11,7 +11,7 @@ The claims are in :mod:`fixedtime.report.uvms_claims`, the prose in ``templates/
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import matplotlib
@@ -29,28 +29,13 @@ from fixedtime.analysis.reaching import (  # noqa: E402
 )
 from fixedtime.analysis.settling import verify_bound  # noqa: E402
 from fixedtime.disturbances.uvms import UvmsDisturbance  # noqa: E402
+from fixedtime.report import uvms_claims as uc  # noqa: E402
 from fixedtime.report.claims import Run, TrialRun  # noqa: E402
 from fixedtime.report.paper import Paper, PaperRun, Reproduction, Table  # noqa: E402
 from fixedtime.report.registry import register_paper  # noqa: E402
 from fixedtime.report.signals import inf_norm  # noqa: E402
 from fixedtime.report.spread import RunSpec  # noqa: E402
-from fixedtime.report.uvms_claims import (  # noqa: E402
-    BANDS,
-    IC_NAMES,
-    METRICS,
-    NAMES,
-    OBS_BAND,
-    OBS_SWEEP,
-    S_TOL,
-    SWEEP,
-    SWEEP_BAND,
-    checks,
-    observer_time,
-    position_metric,
-    reach_time,
-    reaching_system,
-    settle,
-)
+from fixedtime.report.uvms_claims import IC_NAMES, METRICS, NAMES, OBS_BAND, checks  # noqa: E402
 
 ICS, TABLE3 = "uvms/ics", "uvms/table3"
 CHATTER_FROM = 5.0  # s: after every transient
@@ -106,8 +91,8 @@ def split_ics(run: Run) -> dict[str, TrialRun]:
 
 def sliding_sweep(
     values: Mapping[str, Any],
-    e1_0: tuple[float, ...] = SWEEP,
-    band: float = SWEEP_BAND,
+    e1_0: tuple[float, ...] = uc.SWEEP,
+    band: float = uc.SWEEP_BAND,
     t_final: float = 60.0,
     dt: float = 1e-3,
 ) -> np.ndarray:
@@ -120,7 +105,7 @@ def sliding_sweep(
 
 def observer_sweep(
     values: Mapping[str, Any],
-    eps0: tuple[float, ...] = OBS_SWEEP,
+    eps0: tuple[float, ...] = uc.OBS_SWEEP,
     band: float = OBS_BAND,
     t_final: float = 5.0,
     dt: float = 1e-4,
@@ -143,7 +128,7 @@ def sweep_run(values: Mapping[str, Any]) -> TrialRun:
     """The ``sweep`` run of the fixed-time checks: settling of e1 (sliding), s (reaching,
     worst direction per magnitude) and z2 - d (observer) against their initial sizes; the
     reaching verify_bound result's maximum and label in its attributes."""
-    res = verify_bound(reaching_system(values))
+    res = verify_bound(uc.reaching_system(values))
     reach = np.asarray(res["settling_times"], float)
     key = np.round(np.log10(reach[:, 0]), 9)  # one magnitude, many directions (ulp apart)
     groups = np.unique(key)
@@ -155,9 +140,9 @@ def sweep_run(values: Mapping[str, Any]) -> TrialRun:
             "obs": ("obs_x0", observer_sweep(values)),
         },
         coords={
-            "settle_x0": np.asarray(SWEEP),
+            "settle_x0": np.asarray(uc.SWEEP),
             "reach_x0": 10.0**groups,
-            "obs_x0": np.asarray(OBS_SWEEP),
+            "obs_x0": np.asarray(uc.OBS_SWEEP),
         },
         attrs={"reach_max": res["max_settling_time"], "reach_label": res["label"]},
     )
@@ -240,7 +225,7 @@ def figure_s(ds: xr.Dataset) -> plt.Figure:
     fig, ax = plt.subplots(figsize=(7, 3.5))
     for k in range(ds.sizes["trial"]):
         ax.semilogy(ds.time, inf_norm(ds.s.isel(trial=k)) + 1e-12, lw=1, label=f"IC{k + 1}")
-    ax.axhline(S_TOL, color="k", ls=":", lw=0.8)
+    ax.axhline(uc.S_TOL, color="k", ls=":", lw=0.8)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("|s|_inf")
     ax.grid(alpha=0.3)
@@ -251,7 +236,7 @@ def figure_s(ds: xr.Dataset) -> plt.Figure:
 
 def figure_sweep(sweep: xr.Dataset) -> plt.Figure:
     fig, ax = plt.subplots(figsize=(7, 3.8))
-    ax.loglog(sweep.settle_x0, sweep.settle, "o-", label=f"e1 into {SWEEP_BAND:g} m (sliding)")
+    ax.loglog(sweep.settle_x0, sweep.settle, "o-", label=f"e1 into {uc.SWEEP_BAND:g} m (sliding)")
     ax.loglog(sweep.reach_x0, sweep.reach, "s-", ms=3, label="s to 0 (reaching), worst direction")
     ax.loglog(sweep.obs_x0, sweep.obs, "^-", ms=3, label=f"|z2 - d| into {OBS_BAND:g} (observer)")
     ax.set_xlabel("initial size |e1(0)| [m], |s(0)| or |z2(0) - d(0)| [m/s^2]")
@@ -283,13 +268,13 @@ FIGURES = {
 def table3_frame(got: Mapping[str, Run]) -> pd.DataFrame:
     """Table 3: IAE and ITAE of e_x, e_y, e_z per controller, ours beside the published."""
     rows = []
-    for m in METRICS:
-        for c, label in NAMES.items():
-            ours = position_metric(got[f"t3-{c}"], m)
-            for i, ax in enumerate(AXES):
-                pub = PUBLISHED[c][m][i]
-                row = {"metric": m, "axis": ax, "controller": label, "ours": float(ours[i])}
-                rows.append({**row, "published": pub, "ratio": float(ours[i]) / pub})
+    for m, (c, label) in ((m, item) for m in METRICS for item in NAMES.items()):
+        ours = uc.position_metric(got[f"t3-{c}"], m)
+        for i, ax in enumerate(AXES):
+            pub, v = PUBLISHED[c][m][i], float(ours[i])
+            rows.append(
+                dict(metric=m, axis=ax, controller=label, ours=v, published=pub, ratio=v / pub)
+            )
     return pd.DataFrame(rows)
 
 
@@ -300,7 +285,7 @@ def sign_frame(got: Mapping[str, Run]) -> pd.DataFrame:
         for sw, name in (("sat (default)", f"t3-{c}"), ("sign", f"t3-{c}-sign")):
             row: dict[str, Any] = {"controller": NAMES[c], "switching": sw}
             for m in METRICS:
-                v = position_metric(got[name], m)
+                v = uc.position_metric(got[name], m)
                 row.update({f"{m} {ax} [{UNITS[m]}]": float(v[i]) for i, ax in enumerate(AXES)})
             rows.append(row)
     return pd.DataFrame(rows)
@@ -308,10 +293,12 @@ def sign_frame(got: Mapping[str, Run]) -> pd.DataFrame:
 
 def consistency_frame(got: Mapping[str, Run]) -> pd.DataFrame:
     """ITAE / IAE of every cell (the time centre of |e|), published and ours; and the
-    least mean |e| over [4.5, 20] s the published FTDO-ISMC numbers imply."""
+    least mean |e| over [4.5, 20] s the published numbers imply: ITAE <= 4.5 IAE +
+    15.5 int_4.5^20 |e|, the mean over the 15.5 s."""
     rows = []
     for c, label in NAMES.items():
-        ours = position_metric(got[f"t3-{c}"], "ITAE") / position_metric(got[f"t3-{c}"], "IAE")
+        run = got[f"t3-{c}"]
+        ours = uc.position_metric(run, "ITAE") / uc.position_metric(run, "IAE")
         for i, ax in enumerate(AXES):
             pub_iae, pub_itae = PUBLISHED[c]["IAE"][i], PUBLISHED[c]["ITAE"][i]
             rows.append(
@@ -321,7 +308,6 @@ def consistency_frame(got: Mapping[str, Run]) -> pd.DataFrame:
                     "published ITAE/IAE [s]": pub_itae / pub_iae,
                     "ours ITAE/IAE [s]": float(ours[i]),
                     "published ITAE - 4.5 IAE [m s^2]": pub_itae - 4.5 * pub_iae,
-                    # ITAE <= 4.5 IAE + 15.5 int_4.5^20 |e|: the mean over the 15.5 s
                     "implied mean |e| on [4.5, 20] s, at least [mm]": 1e3
                     * max(pub_itae - 4.5 * pub_iae, 0.0)
                     / 15.5**2,
@@ -351,7 +337,7 @@ def montecarlo_frame(trials: Mapping[str, xr.Dataset]) -> pd.DataFrame:
 
 
 def chattering_frame(got: Mapping[str, Run]) -> pd.DataFrame:
-    """Total variation, sign changes and peak of tau after :data:`CHATTER_FROM`."""
+    """Total variation and sign changes of tau after :data:`CHATTER_FROM`, and its peak."""
     rows = []
     for name in ("t3-ftdo-ismc", "t3-ntsmc", "t3-bsmc", "t3-ntsmc-sign", "t3-bsmc-sign"):
         u = got[name].dataset.u
@@ -374,28 +360,28 @@ def settling_frame(runs: Mapping[str, Run]) -> pd.DataFrame:
     for n in IC_NAMES:
         r = runs[n]
         row: dict[str, Any] = {"IC": n.upper()}
-        for band in BANDS:
-            row[f"e1 into {band:g} [s]"] = settle(r, band, "e")
-            row[f"e2 into {band:g} [s]"] = settle(r, band, "e_dot")
-        row["|s|_inf <= 1e-3 [s]"] = reach_time(r)
-        row["|z2 - d|_inf <= 0.05 [s]"] = observer_time(r)
+        for band in uc.BANDS:
+            row[f"e1 into {band:g} [s]"] = uc.settle(r, band, "e")
+            row[f"e2 into {band:g} [s]"] = uc.settle(r, band, "e_dot")
+        row["|s|_inf <= 1e-3 [s]"] = uc.reach_time(r)
+        row["|z2 - d|_inf <= 0.05 [s]"] = uc.observer_time(r)
         row["|e1(0)|_inf [m, rad]"] = float(inf_norm(r.dataset.e)[0])
         rows.append(row)
     return pd.DataFrame(rows)
 
 
-def bounds_frame(r: Reproduction) -> pd.DataFrame:
+def bounds_frame(runs: Mapping[str, Run]) -> pd.DataFrame:
     """The theorem's three phases: its bounds against the measured maxima."""
-    sys, sw = reaching_system(r.runs["ics"].values), r.runs["sweep"].dataset
+    sys, sw = uc.reaching_system(runs["ics"].values), runs["sweep"].dataset
     rows = {
         "T_s,max as printed (L96 lambda3, Lemma 1) [s]": sys.bound(),
         "T_s,max corrected, lambda3 x n^((1-mu2)/2), n = 6 [s]": sys.corrected_bound(),
         "exact per-axis supremum, int_0^inf ds / (k1 s + k2 s^mu1 + k3 s^mu2) [s]": (
             sys.exact_supremum()
         ),
-        "measured max reaching time, |s(0)| in 1e-6..1e6, 10 directions in R^6 [s]": sw.attrs[
-            "reach_max"
-        ],
+        "measured max reaching time, |s(0)| in 1e-6..1e6, 10 directions in R^6 [s]": (
+            sw.attrs["reach_max"]
+        ),
         "verify_bound label (printed)": sw.attrs["reach_label"],
         "T_o,max (observer)": "not computable: c1, c2 undefined and the L87-L89 argument "
         "unsound (notes Sec. 3)",
@@ -407,42 +393,46 @@ def bounds_frame(r: Reproduction) -> pd.DataFrame:
     return pd.DataFrame({"quantity": list(rows), "value": list(rows.values())})
 
 
-def _sweep_frame(r: Reproduction, x: str, x_label: str, var: str, label: str) -> pd.DataFrame:
-    sw = r.runs["sweep"].dataset
-    return pd.DataFrame({x_label: sw[x].values, label: sw[var].values})
+def sweep_frame(runs: Mapping[str, Run]) -> pd.DataFrame:
+    sw = runs["sweep"].dataset
+    return pd.DataFrame(
+        {"|e1(0)| [m]": sw.settle_x0.values, f"e1 into {uc.SWEEP_BAND:g} m [s]": sw.settle.values}
+    )
 
 
-TABLES = (
-    Table(key="ics_settling", build=lambda r: settling_frame(r.runs), csv="ics_settling.csv"),
-    Table(key="table3", build=lambda r: table3_frame(r.runs), csv="table3.csv"),
-    Table(
-        key="table3_consistency",
-        build=lambda r: consistency_frame(r.runs),
-        csv="table3_consistency.csv",
-    ),
-    Table(key="table3_sign", build=lambda r: sign_frame(r.runs), csv="table3_sign.csv"),
-    Table(key="chattering", build=lambda r: chattering_frame(r.runs), csv="chattering.csv"),
-    Table(
-        key="montecarlo",
-        build=lambda r: montecarlo_frame({c: r.runs[f"mc-{c}"].dataset for c in NAMES}),
-        csv="montecarlo.csv",
-    ),
-    Table(key="bounds", build=bounds_frame, csv="bounds.csv"),
-    Table(
-        key="sweep",
-        build=lambda r: _sweep_frame(
-            r, "settle_x0", "|e1(0)| [m]", "settle", f"e1 into {SWEEP_BAND:g} m [s]"
-        ),
-        csv="sweep.csv",
-    ),
-    Table(
-        key="observer_sweep",
-        build=lambda r: _sweep_frame(
-            r, "obs_x0", "|z2(0) - d(0)| [m/s^2]", "obs", f"|z2 - d| into {OBS_BAND:g} [s]"
-        ),
-        csv="observer_sweep.csv",
-    ),
-)
+def observer_sweep_frame(runs: Mapping[str, Run]) -> pd.DataFrame:
+    sw = runs["sweep"].dataset
+    return pd.DataFrame(
+        {
+            "|z2(0) - d(0)| [m/s^2]": sw.obs_x0.values,
+            f"|z2 - d| into {OBS_BAND:g} [s]": sw.obs.values,
+        }
+    )
+
+
+def _mc_frame(runs: Mapping[str, Run]) -> pd.DataFrame:
+    return montecarlo_frame({c: runs[f"mc-{c}"].dataset for c in NAMES})
+
+
+def _table(key: str, frame: Callable[[Mapping[str, Run]], pd.DataFrame]) -> Table:
+    """Table ``key`` of the runs, written as ``<key>.csv``."""
+    return Table(key=key, build=lambda r: frame(r.runs), csv=f"{key}.csv")
+
+
+TABLES = [
+    _table(*kf)
+    for kf in {
+        "ics_settling": settling_frame,
+        "table3": table3_frame,
+        "table3_consistency": consistency_frame,
+        "table3_sign": sign_frame,
+        "chattering": chattering_frame,
+        "montecarlo": _mc_frame,
+        "bounds": bounds_frame,
+        "sweep": sweep_frame,
+        "observer_sweep": observer_sweep_frame,
+    }.items()
+]
 
 
 def numbers(r: Reproduction) -> dict[str, Any]:

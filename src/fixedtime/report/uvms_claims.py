@@ -85,6 +85,11 @@ def reaching_system(values: Mapping[str, Any]) -> UvmsReaching:
     return UvmsReaching(k1=k1, k2=k2, k3=k3, mu1=mu1, mu2=mu2, n=6)
 
 
+def worst(f: Callable[[Run], float]) -> Callable[[RunMap], float]:
+    """The largest of ``f`` over the three initial states."""
+    return lambda r: float(np.max([f(r[n]) for n in IC_NAMES]))
+
+
 def _per_ic(r: RunMap, f: Callable[[Run], float]) -> str:
     return ", ".join(f"{n.upper()} {f(r[n]):.3f} s" for n in IC_NAMES)
 
@@ -93,43 +98,49 @@ def _each_ic(f: Callable[[Run], Run]) -> Callable[[RunMap], RunMap]:
     return lambda r: {**r, **{n: f(r[n]) for n in IC_NAMES}}
 
 
+def _ic_check(**kw: Any) -> Check:
+    """A check on the three initial states, also decided over the claims distribution."""
+    return Check(**{"source": "L136-L137", "needs": IC_NAMES, "spread": True, **kw})
+
+
 # ----------------------------------------------------------------------------- L136-L137
 def ic_checks() -> list[Check]:
     """The three-IC claims (L136-L137) on runs ``ic1``-``ic3``."""
-    common = dict(source="L136-L137", needs=IC_NAMES, spread=True)
-    slower = _each_ic(lambda run: stretched(run, ("e", "e_dot", "s"), 2.0))
-
-    def times_note(band: float) -> Callable[[RunMap, float], str]:
-        return lambda r, x: (
-            f"last entry of both |e1|_inf and |e2|_inf into {band:g} (m, rad; m/s, rad/s) "
-            f"for good: {_per_ic(r, lambda run: convergence(run, band))}; the claim read as "
-            "the slowest of the three"
-        )
+    transients = ("e", "e_dot", "s")
 
     def spread(r: RunMap) -> float:
         ts = np.array([convergence(r[n], BANDS[0]) for n in IC_NAMES])
         return float((ts.max() - ts.min()) / ts.mean())
 
-    checks = [
-        Check(
-            claim=f"e1 and e2 converge to a small neighbourhood of zero within about 4.5 s "
-            f"(band {band:g})",
-            measure=lambda r, band=band: float(np.max([convergence(r[n], band) for n in IC_NAMES])),
-            rule=about(4.5, words="within approximately 4.5 s: 4.5 s +-25 %, two-sided"),
-            unit="s",
-            published=4.5,
-            note=times_note(band),
-            breaks=slower,
-            **common,
+    def follow(run: Run) -> float:
+        return float(
+            np.abs(
+                run.dataset.e.isel(e_component=slice(0, 3)).sel(time=slice(FOLLOW_FROM, None))
+            ).max()
         )
-        for band in BANDS
-    ]
-    checks.append(
-        Check(
+
+    return [
+        *(
+            _ic_check(
+                claim=f"e1 and e2 converge to a small neighbourhood of zero within about 4.5 s "
+                f"(band {band:g})",
+                measure=worst(lambda run, band=band: convergence(run, band)),
+                rule=about(4.5, words="within approximately 4.5 s: 4.5 s +-25 %, two-sided"),
+                unit="s",
+                published=4.5,
+                note=lambda r, x, band=band: (
+                    f"last entry of both |e1|_inf and |e2|_inf into {band:g} (m, rad; m/s, rad/s) "
+                    f"for good: {_per_ic(r, lambda run: convergence(run, band))}; the claim read "
+                    "as the slowest of the three"
+                ),
+                breaks=_each_ic(lambda run: stretched(run, transients, 2.0)),
+            )
+            for band in BANDS
+        ),
+        _ic_check(
             claim="The convergence time is nearly identical for the three initial states",
             measure=spread,
             rule=at_most(SPREAD_TOL, "nearly identical: (max - min) / mean of the three <= 25 %"),
-            unit="",
             published="nearly identical",
             note=lambda r, x: (
                 f"times into {BANDS[0]:g}: "
@@ -137,51 +148,27 @@ def ic_checks() -> list[Check]:
                 + ". The sliding phase (Lemma 2) is finite-time, so the time grows with the "
                 "initial error (see 'Fixed-time or not'); IC1-IC3 span 0.2-2 m"
             ),
-            breaks=lambda r: replaced(
-                r, "ic3", lambda run: stretched(run, ("e", "e_dot", "s"), 3.0)
-            ),
-            **common,
-        )
-    )
-    return checks + path_and_observer_checks()
-
-
-def path_and_observer_checks() -> list[Check]:
-    """The helical path followed (L136) and the FTDO within the first second (L137)."""
-
-    def follow(r: RunMap) -> float:
-        return max(
-            float(
-                np.abs(
-                    r[n].dataset.e.isel(e_component=slice(0, 3)).sel(time=slice(FOLLOW_FROM, None))
-                ).max()
-            )
-            for n in IC_NAMES
-        )
-
-    return [
-        Check(
+            breaks=lambda r: replaced(r, "ic3", lambda run: stretched(run, transients, 3.0)),
+        ),
+        _ic_check(
             claim="The end effector follows the helical path from all three initial states",
             source="L136",
-            measure=follow,
+            measure=worst(follow),
             rule=at_most(
                 FOLLOW_TOL, f"accurately followed: |e_xyz| <= 1 cm after {FOLLOW_FROM:g} s"
             ),
-            needs=IC_NAMES,
             unit="m",
             published="accurately followed",
             note=f"max |e_x|, |e_y|, |e_z| over [{FOLLOW_FROM:g}, 20] s, all ICs",
             breaks=lambda r: replaced(
                 r, "ic2", lambda run: offset_after(run, "e", FOLLOW_FROM, 2 * FOLLOW_TOL)
             ),
-            spread=True,
         ),
-        Check(
+        _ic_check(
             claim="The FTDO estimates the disturbance within the first second",
             source="L137",
-            measure=lambda r: float(np.max([observer_time(r[n]) for n in IC_NAMES])),
+            measure=worst(observer_time),
             rule=at_most(1.0, f"within the first second: |z2 - d|_inf <= {OBS_BAND:g} from <= 1 s"),
-            needs=IC_NAMES,
             unit="s",
             published=1.0,
             note=lambda r, x: (
@@ -189,7 +176,6 @@ def path_and_observer_checks() -> list[Check]:
                 "is d_lumped (equal to d(t) of L134 with the exact model)"
             ),
             breaks=_each_ic(lambda run: delayed(run, "z2", 1.5)),
-            spread=True,
         ),
     ]
 
@@ -200,12 +186,11 @@ def reaching_checks(values: Mapping[str, Any]) -> list[Check]:
     sys = reaching_system(values)
     printed, corrected = sys.bound(), sys.corrected_bound()
     return [
-        Check(
+        _ic_check(
             claim=f"s reaches the surface within T_s,max ({label})",
             source="L91-L97",
-            measure=lambda r: float(np.max([reach_time(r[n]) for n in IC_NAMES])),
+            measure=worst(reach_time),
             rule=at_most(bound, "within T_s,max: a one-sided bound"),
-            needs=IC_NAMES,
             unit="s",
             published=bound,
             note=lambda r, x: (
@@ -214,7 +199,6 @@ def reaching_checks(values: Mapping[str, Any]) -> list[Check]:
                 f"{sys.exact_supremum():.3f} s"
             ),
             breaks=lambda r: replaced(r, "ic3", lambda run: delayed(run, "s", corrected + 1.0)),
-            spread=True,
         )
         for label, bound in (("corrected, n^((1-mu2)/2)", corrected), ("as printed", printed))
     ]
