@@ -225,35 +225,34 @@ def _cells(r: RunMap, x: float = 0.0) -> str:
 
 def table3_checks() -> list[Check]:
     """Table 3's ranking (L140-L146) on runs ``t3-<controller>``."""
-    src, names = "Table 3, L145-L146", tuple(f"t3-{c}" for c in NAMES)
-    lower = at_least(1.0, "lower on all 12 cells: min baseline / FTDO-ISMC > 1", strict=True)
-    ftdo_worse = lambda r: replaced(r, "t3-ftdo-ismc", lambda run: scaled(run, "e", 30.0))  # noqa: E731
+    names, sign_runs = (
+        tuple(f"t3-{c}" for c in NAMES),
+        ("t3-ftdo-ismc", "t3-ntsmc-sign", "t3-bsmc-sign"),
+    )
+    common = dict(
+        source="Table 3, L145-L146",
+        rule=at_least(1.0, "lower on all 12 cells: min baseline / FTDO-ISMC > 1", strict=True),
+        unit="x",
+        published="FTDO-ISMC < NTSMC, BSMC",
+        breaks=lambda r: replaced(r, "t3-ftdo-ismc", lambda run: scaled(run, "e", 30.0)),
+    )
 
     def against(*baselines: str) -> Callable[[RunMap], float]:
         return lambda r: min(_min_ratio(b, "t3-ftdo-ismc")(r) for b in baselines)
 
-    sign_runs = ("t3-ftdo-ismc", "t3-ntsmc-sign", "t3-bsmc-sign")
     return [
         Check(
             claim="FTDO-ISMC has the lowest IAE and ITAE on x, y, z",
-            source=src,
             measure=against("t3-ntsmc", "t3-bsmc"),
-            rule=lower,
             needs=names,
-            unit="x",
-            published="FTDO-ISMC < NTSMC, BSMC",
             note=_cells,
-            breaks=ftdo_worse,
             spread=True,
+            **common,
         ),
         Check(
             claim="FTDO-ISMC has the lowest IAE and ITAE on x, y, z against the sign(s) baselines",
-            source=src,
             measure=against("t3-ntsmc-sign", "t3-bsmc-sign"),
-            rule=lower,
             needs=sign_runs,
-            unit="x",
-            published="FTDO-ISMC < NTSMC, BSMC",
             note=lambda r, x: (
                 "the same laws and gains with sw = sign(s) (K = 2.5 > max sup |d_i|): they reject "
                 "d exactly in continuous time, at the price of chattering (table 'Chattering'); "
@@ -262,7 +261,7 @@ def table3_checks() -> list[Check]:
                     for n in sign_runs
                 )
             ),
-            breaks=ftdo_worse,
+            **common,
         ),
         *ranking_checks(names),
     ]
