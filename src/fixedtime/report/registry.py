@@ -24,7 +24,6 @@ PAPERS: dict[str, Paper] = {}
 # the 2-core reference machine, docs/benchmarks.md). An entry goes when its paper is a Paper.
 _MODULE_ONLY: dict[str, tuple[str, float]] = {
     "space-manipulator": ("fixedtime.report.space_manipulator", 260.0),
-    "uvms": ("fixedtime.report.uvms", 197.0),
 }
 
 
