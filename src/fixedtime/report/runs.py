@@ -10,7 +10,7 @@ it if it is complete and made with the same parameters and simulates it otherwis
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, Literal
 
@@ -88,11 +88,23 @@ class RunSource:
         out_dir: Path,
     ) -> RunResult:
         """The run of ``scenario_id`` with ``controller`` and ``overrides`` in ``out_dir``."""
-        out, label = Path(out_dir), _label(Path(out_dir))
+        out = Path(out_dir)
+        return self._serve(
+            out,
+            lambda: self.load(scenario_id, controller, overrides, out),
+            lambda: run(scenario_id, controller, dict(overrides), out, figures=False),
+        )
+
+    def _serve(
+        self, out: Path, load: Callable[[], Any], simulate: Callable[[], Any], detail: str = ""
+    ) -> Any:
+        """``load()`` unless simulating (its ReplayError falls back to ``simulate()`` in
+        resume mode), else ``simulate()``; one unit of progress either way."""
+        label = _label(out)
         if self.mode != "simulate":
             self.stage("loading", label)
             try:
-                result = self.load(scenario_id, controller, overrides, out)
+                result = load()
             except ReplayError:
                 if self.mode == "replay":
                     raise
@@ -100,8 +112,8 @@ class RunSource:
                 self.loaded.append(label)
                 self.progress.advance(stage="done", detail=label)
                 return result
-        self.stage("simulating", label)
-        result = run(scenario_id, controller, dict(overrides), out, figures=False)
+        self.stage("simulating", f"{label}{detail}")
+        result = simulate()
         self.simulated.append(label)
         self.progress.advance(stage="done", detail=label)
         return result
@@ -153,26 +165,20 @@ class RunSource:
         from fixedtime.batch import run_montecarlo
         from fixedtime.batch.store import remove_run
 
-        out, label = Path(out_dir), _label(Path(out_dir))
-        if self.mode != "simulate":
-            self.stage("loading", label)
-            try:
-                ds = self.load_montecarlo(scenario_id, n_trials, out, **kwargs)
-            except ReplayError:
-                if self.mode == "replay":
-                    raise
-            else:
-                self.loaded.append(label)
-                self.progress.advance(stage="done", detail=label)
-                return ds
-        self.stage("simulating", f"{label} ({n_trials} trials)")
-        if self.mode == "simulate":  # every run again, a saved store too (resume reuses it)
-            remove_run(out)
-        mc = run_montecarlo(scenario_id, n_trials, out_dir=out, progress=False, **kwargs)
-        ds = mc.open().load()
-        self.simulated.append(label)
-        self.progress.advance(stage="done", detail=label)
-        return ds
+        out = Path(out_dir)
+
+        def simulate() -> xr.Dataset:
+            if self.mode == "simulate":  # every run again, a saved store too (resume reuses it)
+                remove_run(out)
+            mc = run_montecarlo(scenario_id, n_trials, out_dir=out, progress=False, **kwargs)
+            return mc.open().load()
+
+        return self._serve(
+            out,
+            lambda: self.load_montecarlo(scenario_id, n_trials, out, **kwargs),
+            simulate,
+            f" ({n_trials} trials)",
+        )
 
     def load_montecarlo(
         self, scenario_id: str, n_trials: int, out_dir: Path, **kwargs: Any
