@@ -191,3 +191,45 @@ def test_shared_perturbations() -> None:
     assert np.allclose(w - t, [0, 0, 1, 1, 1, 0, 0, 0, 0, 0, 0])
     assert first_time(t >= 0.5, t) == 0.5 and np.isnan(first_time(t < 0.5, t))
     assert ratio(1.0, 2.0) == 0.5 and np.isnan(ratio(1.0, 0.0))
+
+
+def test_a_monte_carlo_run_is_asked_as_one_and_read_with_its_values(tmp_path: Path) -> None:
+    """A PaperRun with trials asks the source for a Monte Carlo store (its options passed
+    on) and is read as one run over the trials, with the scenario's resolved values."""
+    from fixedtime.report.paper import gather
+
+    asked = {}
+
+    class Source(FakeSource):
+        def montecarlo(self, scenario: str, n: int, out: Path, **kwargs: Any) -> xr.Dataset:
+            asked.update(scenario=scenario, n=n, out=out, **kwargs)
+            return xr.Dataset({"e": (("trial", "time"), np.zeros((n, 3)))})
+
+    p = Paper(
+        key="tiny",
+        paper="tiny-paper",
+        title="t",
+        runs={
+            "mc": PaperRun(
+                scenario="arm-admittance/fig2",
+                controller="tsm",
+                directory="mc",
+                overrides={"t_final": 1.0},
+                trials=4,
+                options={"seed": 3},
+            )
+        },
+        checks=checks,
+        template="none.md.j2",
+    )
+    got = gather(p, Source(1.0), tmp_path)
+    assert asked == {
+        "scenario": "arm-admittance/fig2",
+        "n": 4,
+        "out": tmp_path / "mc",
+        "controller": "tsm",
+        "overrides": {"t_final": 1.0},
+        "seed": 3,
+    }
+    assert got["mc"].dataset.sizes["trial"] == 4
+    assert got["mc"].values["t_final"] == 1.0 and "tsm.K" in got["mc"].values
