@@ -37,12 +37,14 @@ def spread_trials(
     seed: int = CLAIMS_SEED,
     runs: Any = None,
 ) -> list[RunMap]:
-    """``n_trials`` trials of every spec, as one ``{name: TrialRun}`` per trial. With a
-    :class:`~fixedtime.report.runs.RunSource` the stores are simulated, resumed or
-    (``fixedtime report``) only read, as its mode says."""
+    """``n_trials`` trials of every spec, as one ``{name: TrialRun}`` per trial. The stores
+    are simulated, resumed or (``fixedtime report``) only read, as the mode of ``runs`` (a
+    :class:`~fixedtime.report.runs.RunSource`; default: one that resumes) says."""
     from fixedtime import batch as mc
+    from fixedtime.report.runs import RunSource
     from fixedtime.scenarios.registry import get_scenario, resolve
 
+    runs = runs if runs is not None else RunSource("claims", "resume")
     per_name: dict[str, list[TrialRun]] = {}
     for name, spec in specs.items():
         scenario = get_scenario(spec.scenario)
@@ -55,12 +57,9 @@ def spread_trials(
             scheduler="synchronous",
             model="spread",
         )
-        out = Path(out_dir) / name.replace("/", "_")
-        if runs is not None:
-            ds = runs.montecarlo(spec.scenario, n_trials, out, **kwargs)
-        else:
-            ds = mc.run_montecarlo(spec.scenario, n_trials, out_dir=out, progress=False, **kwargs)
-            ds = ds.open().load()
+        ds = runs.montecarlo(
+            spec.scenario, n_trials, Path(out_dir) / name.replace("/", "_"), **kwargs
+        )
         nominal = resolve(scenario, spec.controller, spec.overrides)
         trials = []
         for i in range(n_trials):
