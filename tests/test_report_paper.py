@@ -233,3 +233,74 @@ def test_a_monte_carlo_run_is_asked_as_one_and_read_with_its_values(tmp_path: Pa
     }
     assert got["mc"].dataset.sizes["trial"] == 4
     assert got["mc"].values["t_final"] == 1.0 and "tsm.K" in got["mc"].values
+
+
+PLUGIN = """
+from pathlib import Path
+
+from fixedtime.report.claims import Check, at_most
+from fixedtime.report.paper import Paper, PaperRun
+from fixedtime.report.registry import register_paper
+from fixedtime.report.signals import replaced, scaled
+
+
+def peak(runs):
+    return float(abs(runs["short"].dataset.e).max())
+
+
+register_paper(
+    Paper(
+        key="plugin-paper",
+        paper="a-plugin-paper",
+        title="Reproduction: a paper from a plugin",
+        runs={
+            "short": PaperRun(
+                scenario="arm-admittance/fig2",
+                controller="nsft",
+                directory="short",
+                overrides={"t_final": 0.2},
+            )
+        },
+        checks=lambda values: [
+            Check(
+                claim="The error stays below 1 rad",
+                source="Sec. 1",
+                measure=peak,
+                rule=at_most(1.0),
+                needs=("short",),
+                unit="rad",
+                breaks=lambda r: replaced(r, "short", lambda x: scaled(x, "e", 1e3)),
+            )
+        ],
+        template="plugin-paper.md.j2",
+        templates=Path(__file__).parent,
+        cold_wall_s=1.0,
+    )
+)
+"""
+
+
+def test_a_plugin_file_adds_a_paper_that_reproduces(tmp_path: Path, monkeypatch) -> None:
+    """A plugin registers a Paper (its template beside it); reproduce_paper runs it by key
+    (a short real simulation) and writes its report, claims and summary."""
+    from fixedtime.report.reproduce import reproduce_paper
+    from fixedtime.scenarios.registry import load_plugin
+
+    monkeypatch.setattr(registry, "PAPERS", dict(registry.PAPERS))
+    (tmp_path / "plugin.py").write_text(PLUGIN)
+    (tmp_path / "plugin-paper.md.j2").write_text(
+        "{% set c = claims['The error stays below 1 rad'] %}\n"
+        "The error {{ 'stays' if c.holds else 'does not stay' }} below 1 rad.\n\n"
+        "{{ table('claims') }}\n"
+    )
+    try:
+        load_plugin(tmp_path / "plugin.py")
+        assert registry.cold_wall_s("plugin-paper") == 1.0
+        summary = reproduce_paper("plugin-paper", tmp_path / "out", claims_trials=0)
+    finally:
+        registry.REPRODUCTIONS.pop("plugin-paper", None)
+    assert summary.paper == "a-plugin-paper" and summary.claims[0].holds is True
+    md = (tmp_path / "out" / "report.md").read_text()
+    assert md.startswith("# Reproduction: a paper from a plugin") and "The error stays" in md
+    assert (tmp_path / "out" / "summary.json").exists()
+    assert (tmp_path / "out" / "runs" / "short" / "run.json").exists()
