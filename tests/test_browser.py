@@ -3,17 +3,20 @@
 Each page is loaded from a probe copy (same directory, so relative paths hold) whose
 script records, once the page has loaded, every image's ``complete && naturalWidth > 0``
 and every table's width against its container's and the page's; local links are checked
-in Python; a screenshot is taken. CI installs chromium (.ci/run); without it these tests
-fail rather than skip.
+in Python; a screenshot is taken. Without chromium the tests that open a browser skip,
+saying how to get one; where a browser is required (``CI=true``, as `.ci/run` sets and
+installs chromium, or ``FIXEDTIME_REQUIRE_BROWSER=1``) they fail instead.
 """
 
 from __future__ import annotations
 
 import html
 import json
+import os
 import re
 import shutil
 import subprocess
+from collections.abc import Mapping
 from html.parser import HTMLParser
 from pathlib import Path
 from urllib.parse import unquote, urlparse
@@ -49,10 +52,22 @@ window.addEventListener("load", () => {
 </script>"""
 
 
-def chromium() -> str:
+NO_BROWSER = "chromium not found: `apt-get install chromium` (Debian's headless browser)"
+
+
+def browser_required(env: Mapping[str, str] = os.environ) -> bool:
+    """A missing browser fails rather than skips: on CI (``CI=true``, as `.ci/run` runs,
+    which installs chromium) or with ``FIXEDTIME_REQUIRE_BROWSER=1``."""
+    return env.get("CI", "").lower() in ("true", "1") or env.get("FIXEDTIME_REQUIRE_BROWSER") == "1"
+
+
+def chromium(env: Mapping[str, str] = os.environ) -> str:
+    """The chromium executable; skips the test without one, fails if one is required."""
     exe = shutil.which("chromium")
     if exe is None:
-        pytest.fail("chromium not found: `apt-get install -y chromium` (.ci/run installs it)")
+        if browser_required(env):
+            pytest.fail(f"{NO_BROWSER}; required here (CI=true or FIXEDTIME_REQUIRE_BROWSER=1)")
+        pytest.skip(NO_BROWSER)
     return exe
 
 
@@ -111,6 +126,28 @@ def check_page(page: Path) -> dict:
     assert not [t for t in seen["tables"] if t["overflows"]], seen["tables"]
     assert seen["scrollWidth"] <= seen["pageWidth"], seen
     return seen
+
+
+# ----------------------------------------------------------------------------- skip or fail
+@pytest.mark.parametrize(
+    ("env", "required"),
+    [
+        ({}, False),
+        ({"CI": "true"}, True),
+        ({"CI": "1"}, True),
+        ({"CI": "false"}, False),
+        ({"FIXEDTIME_REQUIRE_BROWSER": "1"}, True),
+        ({"FIXEDTIME_REQUIRE_BROWSER": "0"}, False),
+    ],
+)
+def test_a_missing_browser_skips_unless_one_is_required(monkeypatch, env, required):
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    outcomes = (pytest.fail.Exception, pytest.skip.Exception)
+    with pytest.raises(outcomes, match=r"apt-get install chromium") as caught:
+        chromium(env)
+    assert type(caught.value) is outcomes[0 if required else 1]  # fail, or skip
+    monkeypatch.setattr(shutil, "which", lambda name: f"/usr/bin/{name}")
+    assert chromium(env) == "/usr/bin/chromium"
 
 
 # ----------------------------------------------------------------------------- a tiny tree
