@@ -2,16 +2,18 @@
 
 The suite runs one file per process (``-n auto --dist loadfile``), so its wall time on two
 cores is bounded by its longest file; the terminal summary lists the longest files with
-their test time (setup + call + teardown of every test) and their compiles (JAX's
-``backend_compile`` events, a compile or a read from the persistent cache, through the
-public ``jax.monitoring`` listeners). ``FIXEDTIME_FILE_TIMES=N`` lists N files (default
-15, 0 for none).
+their test time (setup + call + teardown of every test), the CPU time of their process
+meanwhile (all its threads; on a loaded machine the steadier measure) and their compiles
+(JAX's ``backend_compile`` events, a compile or a read from the persistent cache, through
+the public ``jax.monitoring`` listeners). ``FIXEDTIME_FILE_TIMES=N`` lists N files
+(default 15, 0 for none).
 """
 
 from __future__ import annotations
 
 import os
 import sys
+import time
 from collections import defaultdict
 
 import pytest
@@ -19,8 +21,9 @@ import pytest
 _COMPILE = "/jax/core/compile/backend_compile_duration"
 _compiles = [0, 0.0]  # this process: count, seconds
 _listening = False
-_at_setup: dict[str, tuple[int, float]] = {}
-_files: dict[str, list[float]] = defaultdict(lambda: [0.0, 0, 0.0])  # time, compiles, compile s
+_at_setup: dict[str, tuple[int, float, float]] = {}
+# per file: time, CPU time, compiles, compile time (s)
+_files: dict[str, list[float]] = defaultdict(lambda: [0.0, 0.0, 0, 0.0])
 
 
 def _on_duration(event: str, duration: float, **_: object) -> None:
@@ -42,13 +45,14 @@ def _listen() -> None:
 @pytest.hookimpl(tryfirst=True)
 def pytest_runtest_setup(item: pytest.Item) -> None:
     _listen()
-    _at_setup[item.nodeid] = (_compiles[0], _compiles[1])
+    _at_setup[item.nodeid] = (_compiles[0], _compiles[1], time.process_time())
 
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_teardown(item: pytest.Item):
     yield
-    n, s = _at_setup.pop(item.nodeid, (_compiles[0], _compiles[1]))
+    n, s, cpu = _at_setup.pop(item.nodeid, (_compiles[0], _compiles[1], time.process_time()))
+    item.user_properties.append(("cpu_s", time.process_time() - cpu))
     item.user_properties.append(("xla_compiles", _compiles[0] - n))
     item.user_properties.append(("xla_compile_s", _compiles[1] - s))
 
@@ -58,8 +62,9 @@ def pytest_runtest_logreport(report: pytest.TestReport) -> None:
     entry[0] += report.duration
     if report.when == "teardown":
         props = dict(report.user_properties)
-        entry[1] += props.get("xla_compiles", 0)
-        entry[2] += props.get("xla_compile_s", 0.0)
+        entry[1] += props.get("cpu_s", 0.0)
+        entry[2] += props.get("xla_compiles", 0)
+        entry[3] += props.get("xla_compile_s", 0.0)
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Config) -> None:
@@ -67,9 +72,10 @@ def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Co
     if n <= 0 or not _files or hasattr(config, "workerinput"):
         return
     rows = sorted(_files.items(), key=lambda kv: -kv[1][0])
-    total = sum(e[0] for e in _files.values())
+    total, cpu = (sum(e[k] for e in _files.values()) for k in (0, 1))
     terminalreporter.write_sep("=", f"longest {min(n, len(rows))} test files (of {len(rows)})")
-    terminalreporter.write_line(f"{'time s':>8} {'compiles':>8} {'compile s':>9}  file")
-    for path, (t, c, cs) in rows[:n]:
-        terminalreporter.write_line(f"{t:8.1f} {c:8d} {cs:9.1f}  {path}")
-    terminalreporter.write_line(f"{total:8.1f} {'':>8} {'':>9}  all files")
+    head = ("time s", "CPU s", "compiles", "compile s")
+    terminalreporter.write_line("{:>8} {:>8} {:>8} {:>9}  file".format(*head))
+    for path, (t, c, n_c, s_c) in rows[:n]:
+        terminalreporter.write_line(f"{t:8.1f} {c:8.1f} {n_c:8d} {s_c:9.1f}  {path}")
+    terminalreporter.write_line(f"{total:8.1f} {cpu:8.1f} {'':>8} {'':>9}  all files")
