@@ -28,11 +28,14 @@ lint: setup
 test: lint
 	$(BIN)/python -m pytest -n auto --dist loadfile
 
-# two processes: one long process compiling ~100 programs segfaulted inside XLA (each part
-# passes alone); the contract cases of test_scenarios.py run in their own
+## the slow checks, one process a core: by file (a reproduction's module fixture runs once),
+## then the contract cases of test_scenarios.py, independent, case by case. In two runs: one
+## long process compiling ~100 programs segfaulted inside XLA (each part passes alone)
 test-slow: setup
-	$(BIN)/python -m pytest -m slow --ignore=tests/test_scenarios.py; rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ]
-	$(BIN)/python -m pytest -m slow tests/test_scenarios.py; rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ]
+	$(BIN)/python -m pytest -m slow -n auto --dist loadfile --ignore=tests/test_scenarios.py; \
+	  rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ]
+	$(BIN)/python -m pytest -m slow -n auto --dist load tests/test_scenarios.py; \
+	  rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ]
 
 ## the bench extra: the peers of benchmarks/bench_peers.py (python-control, numba, OpenSMC)
 $(BENCH_STAMP): $(STAMP)
