@@ -434,8 +434,13 @@ def _model_note(r: RunMap, x: float) -> str:
     )
 
 
-def _on_inter(f: Callable[[Run], Run]) -> Callable[[RunMap], RunMap]:
-    return lambda r: replaced(r, "inter", f)
+def _inter_check(breaks: Callable[[Run], Run], **kw: Any) -> Check:
+    """A check on run ``inter`` broken by ``breaks`` of that run, also decided over the
+    claims distribution unless ``spread=False``."""
+    return Check(
+        **{"needs": ("inter",), "spread": True, **kw},
+        breaks=lambda r: replaced(r, "inter", breaks),
+    )
 
 
 def reference_checks(values: Mapping[str, Any]) -> list[Check]:
@@ -443,47 +448,41 @@ def reference_checks(values: Mapping[str, Any]) -> list[Check]:
     on, off = float(values["tau_e_on"]), float(values["tau_e_off"])
     src3 = "Sec. IV-B, Fig. 3"
     return [
-        Check(
+        _inter_check(
             claim="Before the interaction the modified reference coincides with q_d",
             source=src3,
             measure=lambda r: before(r["inter"]),
             rule=at_most(1e-2, "coincides: within 0.01 rad over the second before tau_e"),
-            needs=("inter",),
             unit="rad",
             published="q_r -> q_d",
             note=f"max |q_r - q_d| over [{on - 1:g}, {on:g}] s",
-            breaks=_on_inter(lambda run: unsettled_ref(run, on)),
-            spread=True,
+            breaks=lambda run: unsettled_ref(run, on),
         ),
-        Check(
+        _inter_check(
             claim="The external torque makes q_r deviate from q_d",
             source=src3,
             measure=lambda r: ratio(peak(r["inter"]), max(before(r["inter"]), 1e-6)),
             rule=at_least(10.0, "a large change: peak during tau_e >= 10 x the deviation before"),
-            needs=("inter",),
             unit="x",
             published="a large change",
             note=lambda r, x: (
                 f"max |q_r - q_d| over [{on:g}, {off:g}] s {peak(r['inter']):.4f} rad, "
                 f"before {before(r['inter']):.2e} rad"
             ),
-            breaks=_on_inter(lambda run: ignores_torque(run, on, off)),
-            spread=True,
+            breaks=lambda run: ignores_torque(run, on, off),
         ),
-        Check(
+        _inter_check(
             claim="After the torque is withdrawn q_r returns to q_d",
             source=src3,
             measure=lambda r: ratio(after_end(r["inter"]), peak(r["inter"])),
             rule=at_most(0.1, "gradually coincides again: last second below 10 % of the peak"),
-            needs=("inter",),
             unit="x peak",
             published="gradually coincides again",
             note=lambda r, x: (
                 f"max |q_r - q_d| over the last second {after_end(r['inter']):.2e} rad, "
                 f"peak {peak(r['inter']):.4f} rad"
             ),
-            breaks=_on_inter(lambda run: stays_off(run, off)),
-            spread=True,
+            breaks=lambda run: stays_off(run, off),
         ),
     ]
 
@@ -493,12 +492,11 @@ def torque_checks(values: Mapping[str, Any]) -> list[Check]:
     on, limit = float(values["tau_e_on"]), float(values["torque_limit"])
     src5 = "Sec. IV-B, Fig. 5"
     return [
-        Check(
+        _inter_check(
             claim="The arm quickly tracks the modified trajectory",
             source="Sec. IV-B, Fig. 4",
             measure=lambda r: abs_max(r["inter"].dataset.e, 2.0, float(time_of(r["inter"])[-1])),
             rule=at_most(0.05, "quickly tracks: |q_r - q| <= 0.05 rad after the first 2 s"),
-            needs=("inter",),
             unit="rad",
             published="tracks quickly",
             note=lambda r, x: (
@@ -506,24 +504,21 @@ def torque_checks(values: Mapping[str, Any]) -> list[Check]:
                 f"{float(settling_time(r['inter'].dataset.e, band=1e-2, norm=True, t_end=on)):.3f}"
                 " s"
             ),
-            breaks=_on_inter(lambda run: windowed(run, "e", on, np.inf, lambda e: e + 0.07)),
-            spread=True,
+            breaks=lambda run: windowed(run, "e", on, np.inf, lambda e: e + 0.07),
         ),
-        Check(
+        _inter_check(
             claim="The applied torque stays within the 50 N m input constraint",
             source=src5,
             measure=lambda r: float(np.abs(r["inter"].dataset.u_applied).max()),
             rule=at_most(limit + 1e-9, "within the limit"),
-            needs=("inter",),
             unit="N m",
             published=limit,
             note="peak applied torque; the actuator block clips the commanded torque, so this "
             "checks that block",
-            breaks=_on_inter(
-                lambda run: windowed(run, "u_applied", 10.0, 10.5, lambda u: 1.2 * u + 60)
-            ),
+            breaks=lambda run: windowed(run, "u_applied", 10.0, 10.5, lambda u: 1.2 * u + 60),
+            spread=False,
         ),
-        Check(
+        _inter_check(
             claim="The torque is limited to 50 N m at the beginning",
             source=src5,
             measure=lambda r: initial_episode_end(r["inter"]),
@@ -533,17 +528,13 @@ def torque_checks(values: Mapping[str, Any]) -> list[Check]:
                 hi=on,
                 words="saturated from t = 0, ends before tau_e, not again",
             ),
-            needs=("inter",),
             unit="s",
             published="saturated at the beginning",
             note=_sat_note,
             # the commanded torque also exceeds the limit on 10-10.5 s
-            breaks=_on_inter(
-                lambda run: windowed(
-                    run, "u", 10.0, 10.5, lambda u: 1.2 * limit * np.sign(u + 1e-300)
-                )
+            breaks=lambda run: windowed(
+                run, "u", 10.0, 10.5, lambda u: 1.2 * limit * np.sign(u + 1e-300)
             ),
-            spread=True,
         ),
     ]
 
@@ -552,26 +543,23 @@ def model_checks(values: Mapping[str, Any]) -> list[Check]:
     """Sec. III-B: the RBF networks approximate M and G; K6 bounds the disturbance."""
     k6 = float(min(values["nsft-rbf.K6"]))
     return [
-        Check(
+        _inter_check(
             claim="The RBF networks approximate M and G",
             source="Sec. III-B, IV-B (eq. 8-10, 28)",
             measure=lambda r: float(np.max(model_errors(r["inter"]))),
             rule=at_most(0.25, "approximated: relative error <= 25 %"),
-            needs=("inter",),
             unit="",
             published="M, C, G approximated by RBFNN",
             note=_model_note,
-            breaks=_on_inter(biased_model),
-            spread=True,
+            breaks=biased_model,
         ),
-        Check(
+        _inter_check(
             claim="The robust gain bounds the lumped disturbance, K6_i >= |E_i|",
             source="Sec. III-B (after eq. 27), used in eq. 31",
             measure=lambda r: ratio(k6, float(np.abs(r["inter"].dataset.d).max())),
             rule=at_least(
                 1.0, "K6_i >= |E_i|; |d| stands in for |E| (approximation errors not measured)"
             ),
-            needs=("inter",),
             unit="x",
             published="K6_i >= |E_i|",
             note=lambda r, x: (
@@ -579,7 +567,8 @@ def model_checks(values: Mapping[str, Any]) -> list[Check]:
                 f"{float(np.abs(r['inter'].dataset.d).max()):.2f} N m: the proof's condition "
                 "fails at the paper's gains; the UUB term K5 S and tau0 absorb d instead"
             ),
-            breaks=_on_inter(lambda run: perturb(run, d=run.dataset.d.values + 1.0)),
+            breaks=lambda run: perturb(run, d=run.dataset.d.values + 1.0),
+            spread=False,
         ),
     ]
 
