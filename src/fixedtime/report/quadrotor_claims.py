@@ -214,6 +214,12 @@ class Case:
         x = runs[self.run(c)]
         return ms_p(x, failure(x), float(time_of(x)[-1]))
 
+    def check(self, controllers: Sequence[str], **kw: Any) -> Check:
+        """A check on the runs of ``controllers``, also decided over the claims
+        distribution (``source`` defaults to the case's)."""
+        needs = tuple(self.run(c) for c in controllers)
+        return Check(**{"source": self.source, "needs": needs, "spread": True, **kw})
+
     def ftdob_as_nftbs(self, runs: RunMap) -> RunMap:
         """FTDOB-NFTBS no better than NFTBS after the failure."""
         f, n = self.run("ftdob-nftbs"), self.run("nftbs")
@@ -224,13 +230,12 @@ class Case:
 def smallest_after(case: Case, which: str, base: Sequence[str]) -> Check:
     others = (*base, "nftbs")
     pub = case.published["e_p3_avg [m^2]"]
-    return Check(
+    return case.check(
+        (*others, "ftdob-nftbs"),
         claim=f"{case.name}: FTDOB-NFTBS has the smallest position error after the failure "
         f"(vs {which} baselines)",
-        source=case.source,
         measure=lambda runs: case.p3(runs, "ftdob-nftbs") / min(case.p3(runs, c) for c in others),
         rule=at_most(1.0, "smallest: FTDOB / best other < 1", strict=True),
-        needs=tuple(case.run(c) for c in (*others, "ftdob-nftbs")),
         unit="x (FTDOB / best other, e_p3)",
         published=min(pub[4] / x for x in pub[:4]),
         note=lambda runs, x: (
@@ -238,7 +243,6 @@ def smallest_after(case: Case, which: str, base: Sequence[str]) -> Check:
             + fmt_map({c: case.p3(runs, c) for c in (*others, "ftdob-nftbs")}, " m^2")
         ),
         breaks=case.ftdob_as_nftbs,
-        spread=True,
     )
 
 
@@ -248,15 +252,14 @@ def before_failure(case: Case, which: str, base: Sequence[str], r: Readings) -> 
         return replaced(runs, case.run("nftbs"), lambda x: _copy_e(x, b, slice(None)))
 
     pub = case.published["e_p2_avg [m^2]"]
-    return Check(
+    return case.check(
+        (*base, *NFTBS2),
         claim=f"{case.name}: before the failure NFTBS and FTDOB-NFTBS beat the baselines "
         f"(vs {which} baselines)",
-        source=case.source,
         measure=lambda runs: (
             max(case.p2(runs, c) for c in NFTBS2) / min(case.p2(runs, c) for c in base)
         ),
         rule=at_most(r.significant, f"significantly smaller: at most {r.significant:g} x"),
-        needs=tuple(case.run(c) for c in (*base, *NFTBS2)),
         unit="x (worst NFTBS / best baseline, e_p2)",
         published=max(pub[3:]) / min(pub[:3]),
         note=lambda runs, x: (
@@ -264,7 +267,6 @@ def before_failure(case: Case, which: str, base: Sequence[str], r: Readings) -> 
             + fmt_map({c: case.p2(runs, c) for c in (*base, *NFTBS2)}, " m^2")
         ),
         breaks=nftbs_as_baseline,
-        spread=True,
     )
 
 
@@ -293,20 +295,18 @@ def z_error(case: Case, which: str, base: Sequence[str], r: Readings) -> Check:
         }
 
     skipped = f" (leaving out {r.z_skip:g} s after each step)" if fp else ""
-    return Check(
+    return case.check(
+        base,
         claim=f"{case.name}: after the failure PID, FTPD and BC err along z by "
         f"{'around 1 m' if fp else 'more than 1 m'} (vs {which} baselines)",
-        source=case.source,
         measure=farthest_from_1m if fp else lambda runs: min(peaks(runs).values()),
         rule=about(1.0, words="around 1 m: 1 m +-25 %")
         if fp
         else at_least(1.0, "exceeding 1 m (each baseline)", strict=True),
-        needs=tuple(case.run(c) for c in base),
         unit="m (the baseline's max |e_z| farthest from 1 m)" if fp else "m (smallest max |e_z|)",
         published=1.0 if fp else "exceeding 1 m",
         note=lambda runs, x: f"max |e_z| after the failure{skipped}: " + fmt_map(peaks(runs), " m"),
         breaks=better_altitude,
-        spread=True,
     )
 
 
@@ -329,15 +329,14 @@ def yaw_unchanged(case: Case, which: str, base: Sequence[str], r: Readings) -> C
         return out
 
     f = case.run("ftdob-nftbs")
-    return Check(
+    return case.check(
+        five,
         claim=f"{case.name}: the yaw errors remain relatively unchanged after the failure "
         f"(vs {which} baselines)",
-        source=case.source,
         measure=lambda runs: max(growth(runs).values()),
         rule=at_most(
             r.yaw_growth, f"relatively unchanged: no RMS yaw error grows over {r.yaw_growth:g} x"
         ),
-        needs=tuple(case.run(c) for c in five),
         unit="x (largest RMS e_psi after / before)",
         published=max(pg),
         note=lambda runs, x: (
@@ -350,7 +349,6 @@ def yaw_unchanged(case: Case, which: str, base: Sequence[str], r: Readings) -> C
         breaks=lambda runs: replaced(
             runs, f, lambda x: _scale_after_failure(x, 3, 3.0 * r.yaw_growth)
         ),
-        spread=True,
     )
 
 
@@ -378,12 +376,11 @@ def ftdob_over_nftbs(case: Case) -> Check:
         q = case.p3(runs, "ftdob-nftbs") / case.p3(runs, "nftbs")
         return q if case.fixed_point else math.sqrt(q)
 
-    return Check(
+    return case.check(
+        ("ftdob-nftbs", "nftbs"),
         claim=f"{case.name}: FTDOB-NFTBS position error after the failure is {word} of NFTBS's",
-        source=case.source,
         measure=measure,
         rule=rule,
-        needs=(case.run("ftdob-nftbs"), case.run("nftbs")),
         unit="x (FTDOB / NFTBS)",
         published=published,
         note=lambda runs, x: (
@@ -391,7 +388,6 @@ def ftdob_over_nftbs(case: Case) -> Check:
             f"NFTBS {case.p3(runs, 'nftbs'):.3g} m^2"
         ),
         breaks=case.ftdob_as_nftbs,
-        spread=True,
     )
 
 
@@ -409,13 +405,13 @@ def settling(case: Case, r: Readings) -> Check:
             e[(t >= a) & (t < a + 1.5 * r.settle_within), 0] += 3 * r.settle_band
         return perturb(run, e=e)
 
-    return Check(
+    return case.check(
+        ("ftdob-nftbs", "nftbs"),
         claim=f"{case.name}: NFTBS and FTDOB-NFTBS errors converge to very small regions "
         "within 2 s" + (" of every reference step" if fp else ""),
         source=f"Sec. 4.3, {'Fig. 12b' if fp else 'Fig. 9b'}",
         measure=lambda runs: float(np.max([v for vs in settle(runs).values() for v in vs])),
         rule=at_most(r.settle_within, f"|e_p| within {r.settle_band:g} m ('very small') by 2 s"),
-        needs=(case.run("ftdob-nftbs"), case.run("nftbs")),
         unit="s (slowest settling)",
         published=r.settle_within,
         note=lambda runs, x: (
@@ -428,14 +424,14 @@ def settling(case: Case, r: Readings) -> Check:
             + " s (nan: never inside)"
         ),
         breaks=lambda runs: {**runs, **{case.run(c): late(runs[case.run(c)]) for c in NFTBS2}},
-        spread=True,
     )
 
 
 def ftdo_tracks(case: Case, r: Readings) -> Check:
     """The FTDO follows Delta_eta, the failure's step included, within ``r.ftdo_within``."""
     f = case.run("ftdob-nftbs")
-    return Check(
+    return case.check(
+        ("ftdob-nftbs",),
         claim=f"Case {2 if case.fixed_point else 1}: the FTDO quickly tracks the total "
         "disturbance incl. the failure",
         source=f"Sec. 4.3, {'Fig. 10' if case.fixed_point else 'Fig. 7'}",
@@ -445,12 +441,10 @@ def ftdo_tracks(case: Case, r: Readings) -> Check:
             f"quickly: |z_eta3 - Delta_eta| < {r.ftdo_band:g} m/s^2 "
             f"from at most {r.ftdo_within:g} s after the failure",
         ),
-        needs=(f,),
         unit="s (recovery after the failure)",
         published="quickly and effectively",
         note=lambda runs, x: ftdo_note(runs[f]),
         breaks=lambda runs: replaced(runs, f, lambda x: delayed(x, "d_hat_eta", 2 * r.ftdo_within)),
-        spread=True,
     )
 
 
