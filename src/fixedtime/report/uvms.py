@@ -393,21 +393,14 @@ def bounds_frame(runs: Mapping[str, Run]) -> pd.DataFrame:
     return pd.DataFrame({"quantity": list(rows), "value": list(rows.values())})
 
 
-def sweep_frame(runs: Mapping[str, Run]) -> pd.DataFrame:
-    sw = runs["sweep"].dataset
-    return pd.DataFrame(
-        {"|e1(0)| [m]": sw.settle_x0.values, f"e1 into {uc.SWEEP_BAND:g} m [s]": sw.settle.values}
-    )
+def _sweep_frame(var: str, x0: str, time: str) -> Callable[[Mapping[str, Run]], pd.DataFrame]:
+    """The ``sweep`` run's ``var`` against its initial sizes, columns ``x0`` and ``time``."""
 
+    def frame(runs: Mapping[str, Run]) -> pd.DataFrame:
+        sw = runs["sweep"].dataset
+        return pd.DataFrame({x0: sw[f"{var}_x0"].values, time: sw[var].values})
 
-def observer_sweep_frame(runs: Mapping[str, Run]) -> pd.DataFrame:
-    sw = runs["sweep"].dataset
-    return pd.DataFrame(
-        {
-            "|z2(0) - d(0)| [m/s^2]": sw.obs_x0.values,
-            f"|z2 - d| into {OBS_BAND:g} [s]": sw.obs.values,
-        }
-    )
+    return frame
 
 
 def _mc_frame(runs: Mapping[str, Run]) -> pd.DataFrame:
@@ -429,8 +422,10 @@ TABLES = [
         "chattering": chattering_frame,
         "montecarlo": _mc_frame,
         "bounds": bounds_frame,
-        "sweep": sweep_frame,
-        "observer_sweep": observer_sweep_frame,
+        "sweep": _sweep_frame("settle", "|e1(0)| [m]", f"e1 into {uc.SWEEP_BAND:g} m [s]"),
+        "observer_sweep": _sweep_frame(
+            "obs", "|z2(0) - d(0)| [m/s^2]", f"|z2 - d| into {OBS_BAND:g} [s]"
+        ),
     }.items()
 ]
 
