@@ -282,26 +282,22 @@ def position_checks() -> list[Check]:
 
 def input_checks() -> list[Check]:
     """Sec. 4: the applied inputs within the saturation limits."""
+    inputs = (  # (variable, limit, unit, symbol, what the note says first)
+        ("force", FORCE_MAX, "N", "u_i", "the saturation guarantees it; "),
+        ("torque", TORQUE_MAX, "N m", "tau_i", ""),
+    )
     return [
         Check(
-            claim=CLAIMS["force"], source="Sec. 4 (saturation)",
-            measure=lambda r: peak_norm(r["figs"], "force"),
-            rule=at_most(FORCE_MAX * (1 + SLACK), "max norm(u_i), applied, all followers"),
-            needs=NEED, unit="N", published=FORCE_MAX,
-            note=lambda r, x: (
-                "the saturation guarantees it; commanded peak "
-                f"{peak_norm(r['figs'], 'force_cmd'):.4g} N"
+            claim=CLAIMS[var], source="Sec. 4 (saturation)",
+            measure=lambda r, var=var: peak_norm(r["figs"], var),
+            rule=at_most(limit * (1 + SLACK), f"max norm({sym}), applied, all followers"),
+            needs=NEED, unit=unit, published=limit,
+            note=lambda r, x, var=var, unit=unit, first=first: (
+                f"{first}commanded peak {peak_norm(r['figs'], f'{var}_cmd'):.4g} {unit}"
             ),
-            breaks=scale_var("force", 2.0), spread=True,
-        ),
-        Check(
-            claim=CLAIMS["torque"], source="Sec. 4 (saturation)",
-            measure=lambda r: peak_norm(r["figs"], "torque"),
-            rule=at_most(TORQUE_MAX * (1 + SLACK), "max norm(tau_i), applied, all followers"),
-            needs=NEED, unit="N m", published=TORQUE_MAX,
-            note=lambda r, x: f"commanded peak {peak_norm(r['figs'], 'torque_cmd'):.4g} N m",
-            breaks=scale_var("torque", 2.0), spread=True,
-        ),
+            breaks=scale_var(var, 2.0), spread=True,
+        )
+        for var, limit, unit, sym, first in inputs
     ]  # fmt: skip
 
 
