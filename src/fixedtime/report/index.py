@@ -61,30 +61,28 @@ def bound_checks(paper: str, points: int = QUICK_POINTS) -> list[dict[str, Any]]
 
 def run_times(paper_dir: Path) -> list[dict[str, Any]]:
     """Wall time of every saved run under ``paper_dir/runs`` (run.json, Monte Carlo manifest)."""
-    rows = []
     runs = paper_dir / "runs"
+
+    def row(path: Path, rec: dict[str, Any], status: str, wall: float | None) -> dict[str, Any]:
+        return {
+            "run": path.parent.relative_to(runs).as_posix(),
+            "scenario": rec.get("scenario", ""),
+            "controller": rec.get("controller", ""),
+            "status": status,
+            "wall_time_s": wall,
+        }
+
+    rows = []
     for path in sorted(runs.rglob("run.json"), key=lambda p: _natural(str(p))):
         rec = json.loads(path.read_text())
-        rows.append(
-            {
-                "run": path.parent.relative_to(runs).as_posix(),
-                "scenario": rec.get("scenario", ""),
-                "controller": rec.get("controller", ""),
-                "status": rec.get("exit", {}).get("status", ""),
-                "wall_time_s": rec.get("wall_time_s"),
-            }
-        )
+        rows.append(row(path, rec, rec.get("exit", {}).get("status", ""), rec.get("wall_time_s")))
     for path in sorted(runs.rglob("manifest.json")):
         rec = json.loads(path.read_text())
-        walls = [c.get("wall_time_s") for c in rec.get("chunks", {}).values()]
+        walls = [
+            w for c in rec.get("chunks", {}).values() if (w := c.get("wall_time_s")) is not None
+        ]
         rows.append(
-            {
-                "run": path.parent.relative_to(runs).as_posix(),
-                "scenario": rec.get("scenario", ""),
-                "controller": rec.get("controller", ""),
-                "status": rec.get("status", ""),
-                "wall_time_s": sum(w for w in walls if w is not None) if walls else None,
-            }
+            row(path, rec, rec.get("status", ""), sum(walls) if rec.get("chunks") else None)
         )
     return rows
 
@@ -199,22 +197,18 @@ def paper_section(doc: Document, root: Path, rec: dict[str, Any]) -> None:
         doc.thumbnails(thumbs)
     if rec["bounds"]:
         doc.heading("Settling-time bounds (quick check)", 3)
-        doc.table(
-            pd.DataFrame(
-                {
-                    "bound": [b["bound"] for b in rec["bounds"]],
-                    "equation": [b["equation"] for b in rec["bounds"]],
-                    "bound [s]": [b["bound_s"] for b in rec["bounds"]],
-                    "worst measured / bound": [b["worst_ratio"] for b in rec["bounds"]],
-                    "holds": ["yes" if b["holds"] else "NO" for b in rec["bounds"]],
-                    "label": [b.get("label", "") for b in rec["bounds"]],
-                    "corrected bound [s]": [
-                        "" if b.get("corrected_s") is None else b["corrected_s"]
-                        for b in rec["bounds"]
-                    ],
-                }
-            )
-        )
+        columns = {
+            "bound": lambda b: b["bound"],
+            "equation": lambda b: b["equation"],
+            "bound [s]": lambda b: b["bound_s"],
+            "worst measured / bound": lambda b: b["worst_ratio"],
+            "holds": lambda b: "yes" if b["holds"] else "NO",
+            "label": lambda b: b.get("label", ""),
+            "corrected bound [s]": lambda b: (
+                "" if b.get("corrected_s") is None else b["corrected_s"]
+            ),
+        }
+        doc.table(pd.DataFrame({k: [f(b) for b in rec["bounds"]] for k, f in columns.items()}))
         doc.text(
             f"Measured by simulation from {rec['bounds'][0]['points']} initial states in "
             "1e-6..1e6 (fixedtime bound NAME runs 25), each on the system its proof "
