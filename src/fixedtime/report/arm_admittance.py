@@ -7,7 +7,7 @@ The paper's reproduction as data (:data:`PAPER`): its runs, its checks
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import matplotlib
@@ -84,6 +84,17 @@ def _axes(n: int) -> tuple[plt.Figure, Any]:
     return plt.subplots(n, 1, figsize=(7, 5), sharex=True)
 
 
+def _finish(fig: plt.Figure, axes: Any, ylabel: Callable[[int], str], title: str) -> plt.Figure:
+    """Each panel's y label (of its index), grid and legend; the time axis and ``title``."""
+    for j, ax in enumerate(axes):
+        ax.set_ylabel(ylabel(j))
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].set_title(title)
+    return fig
+
+
 def figure2(r: Reproduction) -> plt.Figure:
     """Fig. 2: angle tracking errors of the NS controller and the TSMs."""
     fig, axes = _axes(2)
@@ -96,12 +107,8 @@ def figure2(r: Reproduction) -> plt.Figure:
                 ("-", "--", ":")[i % 3],
                 label=f"e{j + 1}_{label}",
             )
-            ax.set_ylabel(f"e{j + 1} [rad]")
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=8)
-    axes[-1].set_xlabel("time [s]")
-    axes[0].set_title("Fig. 2: comparison of the angle tracking errors")
-    return fig
+    title = "Fig. 2: comparison of the angle tracking errors"
+    return _finish(fig, axes, lambda j: f"e{j + 1} [rad]", title)
 
 
 def figure3(r: Reproduction) -> plt.Figure:
@@ -112,12 +119,8 @@ def figure3(r: Reproduction) -> plt.Figure:
         ax.plot(ds.time, ds.q_des.isel(q_des_component=j), "k:", label=f"q_d{j + 1}")
         ax.plot(ds.time, ds.q_ref.isel(q_ref_component=j), "C1--", label=f"q_r{j + 1}")
         ax.plot(ds.time, ds.q.isel(q_component=j), "C0-", lw=1, label=f"q{j + 1}")
-        ax.set_ylabel(f"joint {j + 1} [rad]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    axes[-1].set_xlabel("time [s]")
-    axes[0].set_title("Fig. 3: trajectory tracking with admittance control")
-    return fig
+    title = "Fig. 3: trajectory tracking with admittance control"
+    return _finish(fig, axes, lambda j: f"joint {j + 1} [rad]", title)
 
 
 def figure4(r: Reproduction) -> plt.Figure:
@@ -143,13 +146,8 @@ def figure5(r: Reproduction) -> plt.Figure:
         ax.plot(ds.time, ds.u_applied.isel(u_applied_component=j), "C0", lw=1, label="applied")
         ax.axhline(limit, color="r", ls=":", lw=0.8)
         ax.axhline(-limit, color="r", ls=":", lw=0.8)
-        ax.set_ylabel(f"tau{j + 1} [N m]")
         ax.set_ylim(-1.3 * limit, 1.3 * limit)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    axes[-1].set_xlabel("time [s]")
-    axes[0].set_title("Fig. 5: control torques")
-    return fig
+    return _finish(fig, axes, lambda j: f"tau{j + 1} [N m]", "Fig. 5: control torques")
 
 
 # ----------------------------------------------------------------------------- tables
