@@ -34,9 +34,9 @@ def save_figure(fig: plt.Figure, path: Path, dpi: int = 110) -> Path:
 
 
 # ----------------------------------------------------------------------------- measures
-def time_of(run: Run) -> np.ndarray:
-    """The run's time vector [s], as floats."""
-    return np.asarray(run.dataset["time"].values, float)
+def time_of(run: Run | xr.Dataset) -> np.ndarray:
+    """The time vector [s] of a run (or of a dataset), as floats."""
+    return np.asarray(getattr(run, "dataset", run)["time"].values, float)
 
 
 def first_time(ok: np.ndarray, t: np.ndarray) -> float:
