@@ -22,9 +22,7 @@ PAPERS: dict[str, Paper] = {}
 # Papers written as a module with ``reproduce(out_dir, runs, claims_trials) -> Summary`` and
 # ``N_RUNS`` instead of a Paper: key -> (module, cold wall time [s], two papers at a time on
 # the 2-core reference machine, docs/benchmarks.md). An entry goes when its paper is a Paper.
-_MODULE_ONLY: dict[str, tuple[str, float]] = {
-    "space-manipulator": ("fixedtime.report.space_manipulator", 260.0),
-}
+_MODULE_ONLY: dict[str, tuple[str, float]] = {}
 
 
 def _builtin() -> dict[str, str]:
