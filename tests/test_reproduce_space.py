@@ -7,17 +7,26 @@ import pandas as pd
 import pytest
 
 from fixedtime.batch import open_trials
-from fixedtime.report.reproduce import REPRODUCTIONS
+from fixedtime.report.reproduce import REPRODUCTIONS, reproduce_paper
+from fixedtime.report.space_manipulator import PAPER
 
 pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
 def reproduced(tmp_path_factory):
-    from fixedtime.report.space_manipulator import reproduce
-
     out = tmp_path_factory.mktemp("space")
-    return reproduce(out, claims_trials=2), out
+    return reproduce_paper("space-manipulator", out, claims_trials=2), out
+
+
+@pytest.fixture(scope="module")
+def replayed(reproduced):
+    """The reproduction's runs replayed from its directory (not re-simulated), by name."""
+    from fixedtime.report.paper import gather
+    from fixedtime.report.runs import RunSource
+
+    _, out = reproduced
+    return gather(PAPER, RunSource("space-manipulator", "replay"), out / "runs")
 
 
 def test_registered():
@@ -45,29 +54,25 @@ def test_every_figure_and_table_is_written(reproduced):
     assert (out / "tables4-6_chattering.csv").exists() and (out / "fig7_variants.csv").exists()
 
 
-def test_every_held_claim_flips_when_broken_on_the_real_runs(reproduced):
+def test_every_held_claim_flips_when_broken_on_the_real_runs(reproduced, replayed):
     """Mutation test on the reproduction's own runs (replayed, not re-simulated)."""
     from fixedtime.report.claims import mutation_flips
-    from fixedtime.report.runs import RunSource
-    from fixedtime.report.space_claims import all_checks
-    from fixedtime.report.space_manipulator import paper_runs
 
-    summary, out = reproduced
-    named = paper_runs(out, RunSource("space-manipulator", "replay"))
+    summary, _ = reproduced
+    checks = PAPER.checks({k: r.values for k, r in replayed.items()})
     held = 0
-    for check, claim in zip(all_checks(), summary.claims, strict=True):
+    for check, claim in zip(checks, summary.claims, strict=True):
         assert check.claim == claim.claim
         if claim.holds:
-            assert mutation_flips(check, named) == (True, False), check.claim
+            assert mutation_flips(check, replayed) == (True, False), check.claim
             held += 1
     assert held >= 10
 
 
-def test_spread_claims_carry_a_fraction_over_the_trials(reproduced):
-    from fixedtime.report.space_claims import all_checks
-
+def test_spread_claims_carry_a_fraction_over_the_trials(reproduced, replayed):
     summary, _ = reproduced
-    for check, claim in zip(all_checks(), summary.claims, strict=True):
+    checks = PAPER.checks({k: r.values for k, r in replayed.items()})
+    for check, claim in zip(checks, summary.claims, strict=True):
         assert (claim.trials == 2) == check.spread, claim.claim
         if check.spread:
             assert 0 <= claim.fraction <= 1 and claim.ci is not None

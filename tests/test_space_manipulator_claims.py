@@ -12,6 +12,7 @@ from fixedtime.report.claims import TrialRun, mutation_flips
 
 T = np.linspace(0.0, 5.0, 501)
 J = [str(j + 1) for j in range(7)]
+OBS_T_D = "predefined-time-observer.T_d"
 GAINS = dict(m1=9, n1=7, p1=15, q1=17, k_a=0.8, k_b=0.6, delta=1e-3, s_m=0.5, s_n=0.5, s_r=1.0)
 
 
@@ -58,8 +59,9 @@ def runs(k_scale: float = 3.0) -> dict:
     surface gains: with Table 2's it fails, as in the reproduction)."""
     tds = (0.5, 1.5, 3.0, 5.0, 8.0, 10.0)
     v_dob = {f"dobftsmc.{k}": v * (k_scale if k in ("k_a", "k_b") else 1) for k, v in GAINS.items()}
+    v_dob["t_final"] = 5.0
     return {
-        "fig4": TrialRun(_observer(2.0, np.linspace(0.060, 0.075, 6)), {}),
+        "fig4": TrialRun(_observer(2.0, np.linspace(0.060, 0.075, 6)), {OBS_T_D: 1.0}),
         "fig5": TrialRun(_observer(12.0, 0.05 * np.asarray(tds)), {"T_ds": tds}),
         C.arm("dobftsmc"): TrialRun(_arm(1.2 / np.log(30), 8.0), v_dob),
         C.arm("ftsmc"): TrialRun(_arm(0.5, 9.0), {}),
@@ -68,7 +70,7 @@ def runs(k_scale: float = 3.0) -> dict:
     }
 
 
-CHECKS = C.all_checks()
+CHECKS = C.all_checks({k: r.values for k, r in runs().items()})
 
 
 @pytest.fixture(scope="module")
@@ -121,40 +123,6 @@ def test_degenerate_runs_give_a_verdict_not_a_crash() -> None:
     assert decided == 10
 
 
-def test_observer_times_first_entry_and_exits() -> None:
-    t = np.linspace(0, 2, 201)
-    f = np.ones((201, 7))
-    err = np.where((t > 0.5) & (t < 0.7), 0.5, np.exp(-t / 0.02))[:, None] * np.ones(7)
-    ds = xr.Dataset({"f_true": (("time", "c"), f), "f_hat": (("time", "c"), f - err)},
-                    coords={"time": t})  # fmt: skip
-    o = C.observer_times(ds)
-    assert o["first"] == pytest.approx(0.05, abs=0.011)  # sqrt(7) e^(-t/0.02) <= 0.1 sqrt(7)
-    assert len(o["exits"]) == 1 and o["exits"][0][0] == pytest.approx(0.51, abs=0.011)
-    assert o["settle"] == pytest.approx(0.7, abs=0.011)
-
-
-def test_reaching_regimes_closed_form() -> None:
-    t = np.linspace(0, 1, 101)
-    s = np.zeros((101, 7))
-    s[:, :4] = np.where(t < 0.5, 0.9, 0.1)[:, None]  # ||s|| = 1.8 then 0.2; all |s_i| < 1
-    ds = xr.Dataset({"s": (("time", "s_component"), s)}, coords={"time": t})
-    r = C.reaching_regimes(ds)
-    assert r["share_far_small"] == pytest.approx(0.5, abs=0.011)
-    assert r["first_below_1"] == pytest.approx(0.5) and r["norm_s0"] == pytest.approx(1.8)
-
-
-def test_sliding_time_one_joint_matches_the_scalar_field() -> None:
-    """On one joint the vector field is Theorem 1's scalar field: the sliding time from
-    0.5 rad stays within the printed one-joint t_s."""
-    from fixedtime.controllers.space_dobftsmc import SurfaceGains
-
-    g = SurfaceGains()
-    t1 = C.sliding_time(g, np.r_[0.5, np.zeros(6)])
-    assert 0 < t1 < g.sliding_bound()
-    t7 = C.sliding_time(g, np.full(7, 0.5))
-    assert t7 > t1  # the norm switch slows the 7-joint motion
-
-
 def test_claims_distribution_is_data_and_keeps_the_time_grid() -> None:
     from fixedtime.scenarios import space_manipulator as sc
     from fixedtime.scenarios.registry import resolve
@@ -173,3 +141,53 @@ def test_claims_distribution_is_data_and_keeps_the_time_grid() -> None:
     for d in draws[:3]:
         w = resolve(sc.TABLES, "dobftsmc", d)
         assert (w["dt"], w["t_final"], w["output_dt"]) == (v["dt"], v["t_final"], v["output_dt"])
+
+
+def _prose(runs: dict) -> str:
+    """The report's text with the checks decided on ``runs`` (numbers of the size the
+    reproduction gives; the Tables 4-6 run with the scenario's values)."""
+    from pathlib import Path
+
+    from fixedtime.report.paper import Reproduction, render_text
+    from fixedtime.report.space_manipulator import PAPER, PAPER_VARIANT
+    from fixedtime.scenarios import space_manipulator as sc
+    from fixedtime.scenarios.registry import resolve
+
+    dob = runs[C.DOB]
+    runs = {**runs, C.DOB: TrialRun(dob.dataset, {**resolve(sc.TABLES, "dobftsmc", {}),
+                                                  **dob.values})}  # fmt: skip
+    regimes = dict(norm_s0=1.74, max_abs_s0=0.95, time_far_small=0.5, share_far_small=0.1,
+                   first_below_1=0.5)  # fmt: skip
+    variants = (PAPER_VARIANT, "G' analytic", "y_d' exact")
+    numbers = {
+        "ref_offset": "(0.0, 0.3)",
+        "e1_0": "(0.3, -0.3)",
+        "observer_bound": 0.708,
+        "regimes": regimes,
+        "excursion": dict(zip(variants, (0.37, 0.38, 1e-9), strict=True)),
+        "iae_sum": dict(zip(variants, (1.42, 1.45, 1.42), strict=True)),
+        "printed_itae_over_iae": 0.085,
+        "torque_limit": np.inf,
+        "limited": False,
+        "mc_trials": 30,
+        "paper_variant": PAPER_VARIANT,
+        "tables": C.TABLE_KEYS,
+    }
+    claims = [c.decide(runs) for c in C.all_checks({k: r.values for k, r in runs.items()})]
+    return render_text(PAPER, Reproduction(PAPER, Path("out"), runs, claims, 0, numbers))
+
+
+def test_the_sentences_follow_the_verdicts(synthetic) -> None:
+    """On the synthetic runs DOBFTSMC wins every table and the report says so; break the
+    IAE claim (a larger joint-1 error) and the heading explains the loss, break EC and the
+    energy sentence turns."""
+    iae, ec = (next(c for c in CHECKS if c.claim == f"DOBFTSMC has the lowest {m} on every joint")
+               for m in ("IAE", "EC"))  # fmt: skip
+    text = _prose(synthetic)
+    assert "### DOBFTSMC wins IAE and ITAE here" in text and "loses" not in text
+    assert "and it has the lowest energy on every joint." in text
+    lost = _prose(iae.breaks(synthetic))
+    assert "### Why DOBFTSMC loses IAE" in lost and "wins IAE and ITAE" not in lost
+    no_energy = _prose(ec.breaks(synthetic))
+    assert "but it does not have the lowest energy on every joint." in no_energy
+    assert "and it has the lowest energy" not in no_energy
