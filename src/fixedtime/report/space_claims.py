@@ -56,23 +56,19 @@ CORRECTED = (
 TABLE_KEYS = {"IAE": ("Table 4", "rad s", "iae"), "ITAE": ("Table 5", "rad s^2", "itae"),
               "EC": ("Table 6", "N^2 m^2 s", "energy")}  # fmt: skip
 # Tables 4-6 as printed (columns DOBFTSMC, FTSMC, "ANTSMC" = ANFTSMC), joints q1..q7
+# fmt: off
 PUBLISHED: dict[str, dict[str, tuple[float, ...]]] = {
-    "IAE": {
-        "dobftsmc": (0.1153, 0.0730, 0.0988, 0.1556, 0.0909, 0.1469, 0.1045),
-        "ftsmc": (0.1351, 0.0755, 0.1023, 0.1627, 0.1063, 0.1528, 0.1059),
-        "anftsmc": (0.1280, 0.0754, 0.0997, 0.1606, 0.0951, 0.1513, 0.1095),
-    },
-    "ITAE": {
-        "dobftsmc": (0.0099, 0.0049, 0.0075, 0.0152, 0.0068, 0.0139, 0.0082),
-        "ftsmc": (0.0294, 0.0073, 0.0112, 0.0239, 0.0211, 0.0216, 0.0107),
-        "anftsmc": (0.0229, 0.0073, 0.0094, 0.0219, 0.0113, 0.0202, 0.0136),
-    },
-    "EC": {
-        "dobftsmc": (1283.6, 386.1, 170.0, 47.9, 71.4, 16.3, 0.7),
-        "ftsmc": (1311.5, 571.2, 269.4, 86.4, 76.3, 18.1, 1.6),
-        "anftsmc": (1511.0, 671.5, 317.1, 102.6, 80.3, 18.7, 1.8),
-    },
+    "IAE": {"dobftsmc": (0.1153, 0.0730, 0.0988, 0.1556, 0.0909, 0.1469, 0.1045),
+            "ftsmc": (0.1351, 0.0755, 0.1023, 0.1627, 0.1063, 0.1528, 0.1059),
+            "anftsmc": (0.1280, 0.0754, 0.0997, 0.1606, 0.0951, 0.1513, 0.1095)},
+    "ITAE": {"dobftsmc": (0.0099, 0.0049, 0.0075, 0.0152, 0.0068, 0.0139, 0.0082),
+             "ftsmc": (0.0294, 0.0073, 0.0112, 0.0239, 0.0211, 0.0216, 0.0107),
+             "anftsmc": (0.0229, 0.0073, 0.0094, 0.0219, 0.0113, 0.0202, 0.0136)},
+    "EC": {"dobftsmc": (1283.6, 386.1, 170.0, 47.9, 71.4, 16.3, 0.7),
+           "ftsmc": (1311.5, 571.2, 269.4, 86.4, 76.3, 18.1, 1.6),
+           "anftsmc": (1511.0, 671.5, 317.1, 102.6, 80.3, 18.7, 1.8)},
 }
+# fmt: on
 
 
 def arm(c: str) -> str:
@@ -240,7 +236,7 @@ def fig4_checks(T_d: float) -> list[Check]:
             # trial 0 settles after 1.2 T_d
             breaks=_on(
                 "fig4", lambda x: offset(x, "e_d", 2 * b0, until=1.2 * T_d, comp=None, trial=0)
-            ),  # fmt: skip
+            ),
         ),
         Check(
             claim="The settling time is about the same whatever the initial state",
@@ -255,9 +251,7 @@ def fig4_checks(T_d: float) -> list[Check]:
                 f"{np.min(fig4(r)):.3f}-{np.max(fig4(r)):.3f} s; the paper gives no number, so "
                 "the band is ours (a quarter of T_d)"
             ),
-            breaks=_on(
-                "fig4", lambda x: offset(x, "e_d", 2 * b0, until=0.9, comp=None, trial=0)
-            ),  # fmt: skip
+            breaks=_on("fig4", lambda x: offset(x, "e_d", 2 * b0, until=0.9, comp=None, trial=0)),
         ),
     ]
 
@@ -284,9 +278,7 @@ def fig5_checks(T_ds: tuple[float, ...]) -> list[Check]:
                 f"largest settling / T_d over the six T_d (band {b0:g}); into {b1:g}: largest "
                 f"ratio {np.max(over_T_d(r, b1)):.3f} (NaN: a run never enters that band)"
             ),
-            breaks=_on(
-                "fig5", lambda x: offset(x, "e_d", 2 * b0, until=0.6, comp=None, trial=0)
-            ),  # fmt: skip
+            breaks=_on("fig5", lambda x: offset(x, "e_d", 2 * b0, until=0.6, comp=None, trial=0)),
         ),
         Check(
             claim="The larger T_d, the longer the observer takes",
@@ -355,7 +347,7 @@ def sec42_checks() -> list[Check]:
                 lambda x: offset(
                     x, "f_hat", 0.5 * observer_times(x.dataset)["scale"], until=1.5 * T_d
                 ),
-            ),  # fmt: skip
+            ),
             spread=True,
         ),
     ]
@@ -406,9 +398,7 @@ def reaching_checks() -> list[Check]:
                 f"field{_corrected('T_r')}. ||s(0)|| = "
                 f"{reaching_regimes(r[DOB].dataset)['norm_s0']:.3f}"
             ),
-            breaks=_on(
-                DOB, lambda x: offset(x, "norm_s", 5 * S_BAND, until=t_r + 0.5, comp=None)
-            ),  # fmt: skip
+            breaks=_on(DOB, lambda x: offset(x, "norm_s", 5 * S_BAND, until=t_r + 0.5, comp=None)),
             spread=True,
         ),
     ]
@@ -426,7 +416,7 @@ def comparison_checks(t_final: float) -> list[Check]:
                 t_final - TAIL,
                 "converged: ||e1|| stays within 1e-2 rad over at "
                 f"least the last {TAIL:g} s of the {t_final:g} s run",
-            ),  # fmt: skip
+            ),
             needs=ARMS,
             unit="s",
             published="all converge",
@@ -435,7 +425,7 @@ def comparison_checks(t_final: float) -> list[Check]:
             ),
             breaks=_on(
                 arm("ftsmc"), lambda x: offset(x, "e", 5 * TRACK_BANDS[0], since=t_final - 0.5)
-            ),  # fmt: skip
+            ),
             spread=True,
         ),
         Check(
@@ -551,7 +541,7 @@ def theorem_checks() -> list[Check]:
             ),
             breaks=_on(
                 DOB, lambda x: perturb(x, values={k: f * x.values[k] for k, f in slower.items()})
-            ),  # fmt: skip
+            ),
         ),
     ]
 
@@ -564,83 +554,93 @@ def _clip_early(run: Run) -> Run:
                    .transpose(*ds.u.dims))  # fmt: skip
 
 
+MC = "montecarlo"
+
+
 def montecarlo_checks() -> list[Check]:
-    """Sec. 4.3 (Figs. 11-14): the 30 Monte Carlo trials."""
-    T_d, mc = PRINTED["T_d"], "montecarlo"
-
-    def worse_estimate(x: Run) -> Run:  # trial 0's f_hat off by half the scale until 1.5 T_d
-        amount = 0.5 * observer_times(x.dataset.isel(trial=0))["scale"]
-        return offset(x, "f_hat", amount, until=1.5 * T_d, trial=0)
-
+    """Sec. 4.3, Figs. 11-12: the 30 Monte Carlo trials track, alike."""
     return [
         Check(
             claim="Every Monte Carlo trial stays on track (masses +-10 %, Weierstrass disturbance)",
             source="Sec. 4.3, Figs. 11-12",
-            measure=lambda r: mc_final(r[mc].dataset),
+            measure=lambda r: mc_final(r[MC].dataset),
             rule=at_most(
                 ON_TRACK,
                 f"'stable tracking': ||e1|| < {ON_TRACK:g} rad over the "
                 "last 1 s in every trial, none stopped",
-            ),  # fmt: skip
-            needs=(mc,),
+            ),
+            needs=(MC,),
             unit="rad",
             published="stable tracking",
             note=lambda r, x: (
-                f"max over {r[mc].dataset.sizes['trial']} trials of ||e1|| over "
+                f"max over {r[MC].dataset.sizes['trial']} trials of ||e1|| over "
                 "the last 1 s (NaN: a trial stopped)"
             ),
-            breaks=_on(mc, lambda x: offset(x, "e", 5 * ON_TRACK, since=4.0, trial=0)),
+            breaks=_on(MC, lambda x: offset(x, "e", 5 * ON_TRACK, since=4.0, trial=0)),
         ),
         Check(
             claim="The error curves of the trials nearly coincide",
             source="Sec. 4.3, Figs. 11-12",
-            measure=lambda r: mc_spread(r[mc].dataset)[0],
+            measure=lambda r: mc_spread(r[MC].dataset)[0],
             rule=at_most(
                 COINCIDE, f"'almost coincident': std over trials <= {COINCIDE:.0%} of ||e1(0)||"
-            ),  # fmt: skip
-            needs=(mc,),
+            ),
+            needs=(MC,),
             unit="x ||e1(0)||",
             published="almost coincident",
             note=lambda r, x: (
                 "max over time of the std over trials of ||e1|| (at t = "
-                f"{mc_spread(r[mc].dataset)[1]:.3f} s) / ||e1(0)|| = "
-                f"{mc_spread(r[mc].dataset)[2]:.3f} rad"
+                f"{mc_spread(r[MC].dataset)[1]:.3f} s) / ||e1(0)|| = "
+                f"{mc_spread(r[MC].dataset)[2]:.3f} rad"
             ),
-            breaks=_on(mc, lambda x: scale(x, "e", 3.0, comp=None, trial=0)),
+            breaks=_on(MC, lambda x: scale(x, "e", 3.0, comp=None, trial=0)),
         ),
+    ]
+
+
+def _worse_estimate(x: Run) -> Run:
+    """Trial 0's f_hat off by half of max ||f_true|| until 1.5 T_d."""
+    amount = 0.5 * observer_times(x.dataset.isel(trial=0))["scale"]
+    return offset(x, "f_hat", amount, until=1.5 * PRINTED["T_d"], trial=0)
+
+
+def montecarlo_input_checks() -> list[Check]:
+    """Sec. 4.3, Figs. 13-14: the estimate and the input in every Monte Carlo trial."""
+    T_d = PRINTED["T_d"]
+    return [
         Check(
             claim="The lumped uncertainty is reconstructed in every Monte Carlo trial",
             source="Sec. 4.3, Fig. 13",
-            measure=lambda r: float(np.max(mc_observer(r[mc].dataset))),
+            measure=lambda r: float(np.max(mc_observer(r[MC].dataset))),
             rule=at_most(T_d, f"within the predefined time: <= T_d = {T_d:g} s in every trial"),
-            needs=(mc,),
+            needs=(MC,),
             unit="s",
             published=f"<= T_d = {T_d:g} s",
             note=lambda r, x: (
                 f"largest over trials of the Fig. 7 measure (||f_true - f_hat|| within "
                 f"{F_BAND:.0%} of max ||f_true||); median "
-                f"{np.median(mc_observer(r[mc].dataset)):.3f} s"
+                f"{np.median(mc_observer(r[MC].dataset)):.3f} s"
             ),
-            breaks=_on(mc, worse_estimate),
+            breaks=_on(MC, _worse_estimate),
         ),
         Check(
             claim="The control input is comparatively large at the beginning",
             source="Sec. 4.3, Fig. 14",
-            measure=lambda r: float(np.min(early_late(r[mc].dataset))),
+            measure=lambda r: float(np.min(early_late(r[MC].dataset))),
             rule=at_least(
                 LARGE,
                 f"'comparatively large': peak |u| over t <= {EARLY:g} s at "
                 f"least {LARGE:g} x the peak over t >= {LATE:g} s, in every trial",
-            ),  # fmt: skip
-            needs=(mc,),
+            ),
+            needs=(MC,),
             unit="x",
             published="large at first",
             note=lambda r, x: (
-                f"smallest over the {r[mc].dataset.sizes['trial']} trials of Fig. 14 "
+                f"smallest over the {r[MC].dataset.sizes['trial']} trials of Fig. 14 "
                 "of the ratio early/late peak |u_i|; median "
-                f"{np.median(early_late(r[mc].dataset)):.2f}"
+                f"{np.median(early_late(r[MC].dataset)):.2f}"
             ),
-            breaks=_on(mc, _clip_early),
+            breaks=_on(MC, _clip_early),
         ),
     ]
 
@@ -656,4 +656,5 @@ def all_checks(values: Values) -> list[Check]:
         + comparison_checks(float(values[DOB]["t_final"]))
         + theorem_checks()
         + montecarlo_checks()
+        + montecarlo_input_checks()
     )

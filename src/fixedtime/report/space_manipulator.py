@@ -61,7 +61,7 @@ RUNS: dict[str, PaperRun] = {
             scenario=f"{_SM}/tables4-6", controller=c, directory=C.arm(c), spread=True
         )
         for c in C.CONTROLLERS
-    },  # fmt: skip
+    },
     **{f"{C.DOB} {label}": _variant(label) for label in VARIANTS},
     "montecarlo": PaperRun(
         scenario=f"{_SM}/montecarlo",
@@ -431,7 +431,7 @@ def derive(r: Reproduction) -> dict[str, Any]:
             "e1": sc.SPREAD_E1_SCALE,
             "mass_sd": sc.SPREAD_MASS_SD,
             "gain": sc.SPREAD_DISTURBANCE_GAIN,
-        },  # fmt: skip
+        },
         "mc_trials": MC_TRIALS,
         "paper_variant": PAPER_VARIANT,
         "ref_offset": str(tuple(v_arm["ref_offset"])),
