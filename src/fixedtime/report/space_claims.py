@@ -16,6 +16,7 @@ batch dataset with a ``trial`` dim).
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from dataclasses import fields
 from typing import Any
 
 import numpy as np
@@ -153,8 +154,7 @@ def reaching_time(ds: xr.Dataset, band: float = S_BAND) -> float:
 
 def surface_gains(values: Mapping[str, Any]) -> SurfaceGains:
     """The DOBFTSMC's surface gains of eq. (32)-(34) in a run's values."""
-    keys = SurfaceGains.__dataclass_fields__
-    return SurfaceGains(**{k: values[f"dobftsmc.{k}"] for k in keys})
+    return SurfaceGains(**{f.name: values[f"dobftsmc.{f.name}"] for f in fields(SurfaceGains)})
 
 
 def worst_sliding(values: Mapping[str, Any]) -> tuple[float, float]:
