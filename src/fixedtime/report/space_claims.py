@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import fields
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -205,6 +206,12 @@ def _on(name: str, f: Callable[[Run], Run]) -> Callable[[RunMap], RunMap]:
 
 
 # ----------------------------------------------------------------------------- checks
+def checks_on(*needs: str, **shared: Any) -> Callable[..., Check]:
+    """The :class:`Check` constructor for claims on the runs ``needs`` (and ``shared``
+    fields, e.g. their source, ``spread``)."""
+    return partial(Check, needs=tuple(needs), **shared)
+
+
 def _fmt_exits(ex: list[tuple[float, float]]) -> str:
     return ", ".join(f"{a:.3f}-{b:.3f} s" for a, b in ex) or "none"
 
@@ -220,13 +227,12 @@ def fig4_checks(T_d: float) -> list[Check]:
     def fig4(runs: RunMap, band: float = b0) -> np.ndarray:
         return observer_settling(runs["fig4"].dataset, band)
 
+    check = checks_on("fig4", source="Sec. 4.1, Fig. 4")
     return [
-        Check(
+        check(
             claim="The observer settles before T_d from every initial state",
-            source="Sec. 4.1, Fig. 4",
             measure=lambda r: float(np.max(fig4(r))),
             rule=at_most(T_d, "before T_d: every settling time < T_d", strict=True),
-            needs=("fig4",),
             unit="s",
             published=f"< T_d = {T_d:g} s",
             note=lambda r, x: (
@@ -238,12 +244,10 @@ def fig4_checks(T_d: float) -> list[Check]:
                 "fig4", lambda x: offset(x, "e_d", 2 * b0, until=1.2 * T_d, comp=None, trial=0)
             ),
         ),
-        Check(
+        check(
             claim="The settling time is about the same whatever the initial state",
-            source="Sec. 4.1, Fig. 4",
             measure=lambda r: float(np.ptp(fig4(r))),
             rule=at_most(0.25 * T_d, "'approximately the same': spread <= T_d/4"),
-            needs=("fig4",),
             unit="s",
             published="approximately the same",
             note=lambda r, x: (
@@ -264,14 +268,13 @@ def fig5_checks(T_ds: tuple[float, ...]) -> list[Check]:
         tds = np.asarray(runs["fig5"].values["T_ds"], dtype=float)
         return observer_settling(runs["fig5"].dataset, band) / tds
 
+    check = checks_on("fig5", source="Sec. 4.1, Fig. 5")
     return [
-        Check(
+        check(
             claim="The observer settles before each predefined T_d in "
             f"{{{', '.join(f'{x:g}' for x in T_ds)}}} s",
-            source="Sec. 4.1, Fig. 5",
             measure=lambda r: float(np.max(over_T_d(r))),
             rule=at_most(1.0, "within T_d: settling / T_d < 1 for every T_d", strict=True),
-            needs=("fig5",),
             unit="x T_d",
             published="< 1",
             note=lambda r, x: (
@@ -280,12 +283,10 @@ def fig5_checks(T_ds: tuple[float, ...]) -> list[Check]:
             ),
             breaks=_on("fig5", lambda x: offset(x, "e_d", 2 * b0, until=0.6, comp=None, trial=0)),
         ),
-        Check(
+        check(
             claim="The larger T_d, the longer the observer takes",
-            source="Sec. 4.1, Fig. 5",
             measure=lambda r: float(np.min(np.diff(observer_settling(r["fig5"].dataset, b0)))),
             rule=at_least(0.0, "'the larger T_d, the more time': settling times increase", True),
-            needs=("fig5",),
             unit="s",
             published="increasing",
             note=lambda r, x: (
@@ -315,13 +316,13 @@ def _obs_note(r: RunMap, x: float) -> str:
 def sec42_checks() -> list[Check]:
     """Sec. 4.2, Figs. 6-7: DOBFTSMC's tracking time and its observer in the loop."""
     T_d = PRINTED["T_d"]
+    check = checks_on(DOB, spread=True)
     return [
-        Check(
+        check(
             claim="DOBFTSMC accomplishes the tracking in about 1.2 s",
             source="Sec. 4.2, Fig. 6",
             measure=lambda r: track_time(r[DOB].dataset),
             rule=about(1.2, words="'approximately 1.2 seconds': 1.2 s +-25 %"),
-            needs=(DOB,),
             unit="s",
             published=1.2,
             note=lambda r, x: (
@@ -331,14 +332,12 @@ def sec42_checks() -> list[Check]:
                 "not Ref. [43]'s"
             ),
             breaks=lambda r: _late(r, DOB, 2.0, 2 * TRACK_BANDS[0]),
-            spread=True,
         ),
-        Check(
+        check(
             claim="The observer reconstructs the lumped uncertainty within a short time",
             source="Sec. 4.2, Fig. 7",
             measure=lambda r: float(observer_times(r[DOB].dataset)["settle"]),
             rule=at_most(T_d, f"'within a predetermined time': <= T_d = {T_d:g} s"),
-            needs=(DOB,),
             unit="s",
             published=f"extremely short (T_d = {T_d:g} s)",
             note=_obs_note,
@@ -348,7 +347,6 @@ def sec42_checks() -> list[Check]:
                     x, "f_hat", 0.5 * observer_times(x.dataset)["scale"], until=1.5 * T_d
                 ),
             ),
-            spread=True,
         ),
     ]
 
@@ -407,8 +405,9 @@ def reaching_checks() -> list[Check]:
 def comparison_checks(t_final: float) -> list[Check]:
     """Sec. 4.2, Figs. 6, 8-10: the three controllers converge, DOBFTSMC faster and more
     accurate."""
+    check = checks_on(*ARMS, spread=True)
     return [
-        Check(
+        check(
             claim="All three controllers converge in finite time",
             source="Sec. 4.2, Figs. 6, 8, 9",
             measure=converged,
@@ -417,7 +416,6 @@ def comparison_checks(t_final: float) -> list[Check]:
                 "converged: ||e1|| stays within 1e-2 rad over at "
                 f"least the last {TAIL:g} s of the {t_final:g} s run",
             ),
-            needs=ARMS,
             unit="s",
             published="all converge",
             note=lambda r, x: (
@@ -426,28 +424,24 @@ def comparison_checks(t_final: float) -> list[Check]:
             breaks=_on(
                 arm("ftsmc"), lambda x: offset(x, "e", 5 * TRACK_BANDS[0], since=t_final - 0.5)
             ),
-            spread=True,
         ),
-        Check(
+        check(
             claim="DOBFTSMC converges faster than FTSMC and ANFTSMC",
             source="Sec. 4.2, Fig. 10",
             measure=faster,
             rule=at_most(1.0, "faster: DOBFTSMC's settling / the faster baseline's < 1", True),
-            needs=ARMS,
             unit="x",
             published="< 1",
             note=lambda r, x: f"||e1|| into {TRACK_BANDS[0]:g} rad: " + _settle_note(r, x),
             breaks=lambda r: _late(r, DOB, 1.2 * converged(r) + 0.2, 2 * TRACK_BANDS[0]),
-            spread=True,
         ),
-        Check(
+        check(
             claim="DOBFTSMC has higher steady-state accuracy than FTSMC and ANFTSMC",
             source="Sec. 4.2, Fig. 10",
             measure=steady,
             rule=at_most(
                 1.0, "higher accuracy: DOBFTSMC's tail RMS / the best baseline's < 1", True
             ),
-            needs=ARMS,
             unit="x",
             published="< 1",
             note=lambda r, x: (
@@ -459,7 +453,6 @@ def comparison_checks(t_final: float) -> list[Check]:
             breaks=lambda r: replaced(
                 r, DOB, lambda x: scale(x, "e", 2.0 / max(steady(r), 1e-12), comp=None)
             ),
-            spread=True,
         ),
     ]
 
@@ -513,24 +506,23 @@ def theorem_checks() -> list[Check]:
     """Theorem 3's bounds as printed: labelled 'not a bound (as printed)'."""
     t_s, T_s = PRINTED["t_s"], PRINTED["T_s"]
     slower = {k: 0.3 for k in ("dobftsmc.k_a", "dobftsmc.k_b")}
+    check = checks_on(DOB)
     return [
-        Check(
+        check(
             claim="Tracking errors settle within T_s <= t_r + t_s (Theorem 3 as printed)",
             source="Sec. 3.3, Theorem 3",
             measure=lambda r: norm_settle(r[DOB].dataset, TRACK_BANDS[1]),
             rule=at_most(T_s, "T_s of Theorem 3 with Table 2's gains, as printed"),
-            needs=(DOB,),
             unit="s",
             published=T_s,
             note=_note_Ts,
             breaks=lambda r: _late(r, DOB, T_s + 0.1, 2 * TRACK_BANDS[1]),
         ),
-        Check(
+        check(
             claim="The sliding phase ends within t_s (eq. 44) from any e1(0)",
             source="Sec. 3.3, eq. (44)",
             measure=lambda r: worst_sliding(r[DOB].values)[0],
             rule=at_most(t_s, f"fixed time: every sliding time <= t_s = {t_s:.3g} s (Table 2)"),
-            needs=(DOB,),
             unit="s",
             published=t_s,
             note=(
@@ -559,17 +551,16 @@ MC = "montecarlo"
 
 def montecarlo_checks() -> list[Check]:
     """Sec. 4.3, Figs. 11-12: the 30 Monte Carlo trials track, alike."""
+    check = checks_on(MC, source="Sec. 4.3, Figs. 11-12")
     return [
-        Check(
+        check(
             claim="Every Monte Carlo trial stays on track (masses +-10 %, Weierstrass disturbance)",
-            source="Sec. 4.3, Figs. 11-12",
             measure=lambda r: mc_final(r[MC].dataset),
             rule=at_most(
                 ON_TRACK,
                 f"'stable tracking': ||e1|| < {ON_TRACK:g} rad over the "
                 "last 1 s in every trial, none stopped",
             ),
-            needs=(MC,),
             unit="rad",
             published="stable tracking",
             note=lambda r, x: (
@@ -578,14 +569,12 @@ def montecarlo_checks() -> list[Check]:
             ),
             breaks=_on(MC, lambda x: offset(x, "e", 5 * ON_TRACK, since=4.0, trial=0)),
         ),
-        Check(
+        check(
             claim="The error curves of the trials nearly coincide",
-            source="Sec. 4.3, Figs. 11-12",
             measure=lambda r: mc_spread(r[MC].dataset)[0],
             rule=at_most(
                 COINCIDE, f"'almost coincident': std over trials <= {COINCIDE:.0%} of ||e1(0)||"
             ),
-            needs=(MC,),
             unit="x ||e1(0)||",
             published="almost coincident",
             note=lambda r, x: (
@@ -607,13 +596,13 @@ def _worse_estimate(x: Run) -> Run:
 def montecarlo_input_checks() -> list[Check]:
     """Sec. 4.3, Figs. 13-14: the estimate and the input in every Monte Carlo trial."""
     T_d = PRINTED["T_d"]
+    check = checks_on(MC)
     return [
-        Check(
+        check(
             claim="The lumped uncertainty is reconstructed in every Monte Carlo trial",
             source="Sec. 4.3, Fig. 13",
             measure=lambda r: float(np.max(mc_observer(r[MC].dataset))),
             rule=at_most(T_d, f"within the predefined time: <= T_d = {T_d:g} s in every trial"),
-            needs=(MC,),
             unit="s",
             published=f"<= T_d = {T_d:g} s",
             note=lambda r, x: (
@@ -623,7 +612,7 @@ def montecarlo_input_checks() -> list[Check]:
             ),
             breaks=_on(MC, _worse_estimate),
         ),
-        Check(
+        check(
             claim="The control input is comparatively large at the beginning",
             source="Sec. 4.3, Fig. 14",
             measure=lambda r: float(np.min(early_late(r[MC].dataset))),
@@ -632,7 +621,6 @@ def montecarlo_input_checks() -> list[Check]:
                 f"'comparatively large': peak |u| over t <= {EARLY:g} s at "
                 f"least {LARGE:g} x the peak over t >= {LATE:g} s, in every trial",
             ),
-            needs=(MC,),
             unit="x",
             published="large at first",
             note=lambda r, x: (
