@@ -291,14 +291,14 @@ def probe(
         loops, x0s = stack([loop] * lanes), np.stack([x0] * lanes)
 
         def call() -> Any:
-            return simulate_batch(loops, x0s, cfg, split=False)
+            return simulate_batch(loops, x0s, cfg)
 
         width = lanes
     elif exp.batched:
         width = np.asarray(exp.x0).shape[0]
 
         def call() -> Any:
-            return simulate_batch(exp.loop, exp.x0, cfg, split=False)
+            return simulate_batch(exp.loop, exp.x0, cfg)
 
     else:
         width = 1

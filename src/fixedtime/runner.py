@@ -120,7 +120,7 @@ def simulate_experiment(exp: Experiment, attrs: Mapping[str, Any] | None = None)
     """Simulate and assemble the Dataset (trials batched with vmap when ``exp.batched``, as
     one single-device program: the same numbers on any number of cores)."""
     if exp.batched:
-        out = simulate_batch(exp.loop, exp.x0, exp.config, split=False)
+        out = simulate_batch(exp.loop, exp.x0, exp.config)
     else:
         out = simulate(exp.loop, exp.x0, exp.config)
     loop = exp.loop

@@ -22,7 +22,7 @@ from typing import Any
 import pandas as pd
 import xarray as xr
 
-from fixedtime.batch.ahead import load_ahead, worker_env
+from fixedtime.batch.ahead import worker_env
 from fixedtime.batch.simulate import chunk_metrics, derived_trials, trials_dataset
 from fixedtime.batch.store import WAIT_S, wait_for_layout, write_chunk_files
 from fixedtime.batch.trials import MonteCarloArgs, check_config, load_plugins_once, prepare_trial
@@ -46,9 +46,6 @@ class ChunkTask:
     # DIR when the worker shares the driver's files (this process, a LocalCluster): the
     # worker then writes and fsyncs its chunk itself and returns only the exit statuses
     out_dir: str | None = None
-    # the driver's flag file while it compiles the program ahead (fixedtime.batch.ahead):
-    # the worker waits for the flag, then loads the program written beside it
-    ahead_flag: str | None = None
 
 
 @dataclass(frozen=True)
@@ -107,9 +104,6 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
         samples.append(sample)
         values_all.append(values)
     lap("prepare")
-    if task.ahead_flag is not None:
-        loaded = load_ahead(exps[: a.batch], a.batch, task.config, Path(task.ahead_flag))
-        lap("wait and load" if loaded else "wait")
     trials = list(range(task.start, task.stop))
     ds = trials_dataset(exps, samples, trials, a.batch)
     lap("simulate")

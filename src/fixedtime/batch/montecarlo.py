@@ -10,7 +10,6 @@ before it starts.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -254,16 +253,14 @@ def run_montecarlo(
     )
     abs_plugins = tuple(str(Path(p).resolve()) for p in plugins)
     # a LocalCluster's program is compiled once, by this process on every core, from now
-    # on: beside the plan, the store and the workers' start (fixedtime.batch.ahead); the
-    # program is the same for every chunk (padded lanes), so chunk 0's first batch serves
+    # on: beside the plan, the store and the workers' start, and done before the first
+    # chunk is submitted (fixedtime.batch.ahead); the program is the same for every chunk
+    # (padded lanes), so chunk 0's first batch serves
     ahead = None
     if scheduler is None and has_worker_env():
         _, _, _, nominal = prepare(args.scenario, args.controller, args.overrides)
         ahead = CompileAhead(ChunkTask(args, 0, *args.bounds(0), nominal.config, abs_plugins))
-    with _removed(ahead):
-        return _run(
-            args, out_dir, workers, scheduler, abs_plugins, progress, max_chunks, check, ahead
-        )
+    return _run(args, out_dir, workers, scheduler, abs_plugins, progress, max_chunks, check, ahead)
 
 
 def _run(
@@ -280,7 +277,7 @@ def _run(
     out = Path(out_dir)
     with ThreadPoolExecutor(1, thread_name_prefix="fixedtime-plan") as pool:
         # the memory check (a trace of the trial) runs while the cluster starts
-        checked = pool.submit(_check_memory, args, workers, scheduler, ahead) if check else None
+        checked = pool.submit(_check_memory, args, workers, scheduler) if check else None
         manifest, config, create = _start(out, args)
         todo = [
             i
@@ -293,10 +290,7 @@ def _run(
         # manifest); behind a scheduler address they may not share our files: the driver
         # writes
         shared = str(out.resolve()) if scheduler is None or scheduler == "synchronous" else None
-        flag = None if ahead is None else str(ahead.flag)
-        tasks = [
-            ChunkTask(args, i, *args.bounds(i), config, abs_plugins, shared, flag) for i in todo
-        ]
+        tasks = [ChunkTask(args, i, *args.bounds(i), config, abs_plugins, shared) for i in todo]
         with open_executor(workers, scheduler) as run:
             if checked is not None:
                 checked.result()
@@ -306,6 +300,8 @@ def _run(
             if create is None:
                 (out / "metrics.d").mkdir(exist_ok=True)
                 save_manifest(out, manifest)
+            if ahead is not None:  # the workers load what it compiled
+                manifest["sessions"][-1]["compiled_ahead"] = ahead.finish()
             try:
                 # a new DIR's store is laid out while the first chunks (submitted now)
                 # prepare, trace and simulate; their workers wait for it before writing
@@ -314,7 +310,7 @@ def _run(
                     create()
                     create = None
                 if todo:
-                    _run_tasks(out, args, manifest, tasks, outcomes, progress, ahead)
+                    _run_tasks(out, args, manifest, tasks, outcomes, progress)
                 metrics, summary = _finish(out, manifest, args)
             except KeyboardInterrupt as exc:
                 if create is None:  # DIR is on disk
@@ -327,34 +323,15 @@ def _run(
     return MonteCarloResult(out, manifest, metrics, summary)
 
 
-def _check_memory(
-    args: MonteCarloArgs, workers: int, scheduler: str | None, ahead: CompileAhead | None
-) -> None:
+def _check_memory(args: MonteCarloArgs, workers: int, scheduler: str | None) -> None:
     """Refuse a run whose chunks would not fit in memory (:func:`estimate_cost`); a trial 0 that
-    cannot be built is left to its chunk (errored). Traced after the compile-ahead's
-    program, whose compile the workers wait for."""
-    if ahead is not None:
-        ahead.traced.wait()
+    cannot be built is left to its chunk (errored)."""
     try:
         check_memory(estimate_cost(args, None, workers, scheduler, timed=False))
     except MemoryLimitError:
         raise
     except ValueError:
         pass
-
-
-@contextlib.contextmanager
-def _removed(ahead: CompileAhead | None) -> Iterator[None]:
-    """The compile-ahead directory is removed however the run ends; a run that ends
-    normally (a resume with nothing left to do, say) also waits for the compile thread,
-    so that the process never exits in the middle of an XLA compile."""
-    try:
-        yield
-    finally:
-        if ahead is not None:
-            ahead.remove()
-    if ahead is not None:
-        ahead.finish()
 
 
 def _run_tasks(
@@ -364,7 +341,6 @@ def _run_tasks(
     tasks: Sequence[ChunkTask],
     outcomes: Iterator[Outcome],
     progress: bool,
-    ahead: CompileAhead | None = None,
 ) -> None:
     """Record the outcomes as they arrive, writing each chunk (unless its worker did) and
     the manifest; progress per chunk (stage compiling until the first chunk is in, then
@@ -390,8 +366,6 @@ def _run_tasks(
             manifest["chunks"][str(task.index)] = rec
             save_manifest(out, update_counts(manifest, args.n_trials))
             bar.advance(1, stage="simulating")
-        if ahead is not None:
-            manifest["sessions"][-1]["compiled_ahead"] = ahead.finish()
         bar.stage("writing", "metrics.csv, summary.csv")
 
 

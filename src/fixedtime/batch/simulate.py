@@ -48,7 +48,7 @@ def simulate_lanes(
     parts = []
     for a in range(0, len(loops), batch):
         lp, xs, n = stacked_lanes(loops, x0s, a, batch)
-        out = simulate_batch(lp, xs, config, split=False)
+        out = simulate_batch(lp, xs, config)
         parts.append(jax.tree_util.tree_map(lambda v, n=n: np.asarray(v)[:n], out))
     signals = {k: np.concatenate([p.signals[k] for p in parts]) for k in parts[0].signals}
     return SimOutput(

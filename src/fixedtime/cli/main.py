@@ -219,12 +219,14 @@ def compare(
 
 def _register_subcommands() -> None:
     from fixedtime.cli.bound import register as register_bound
+    from fixedtime.cli.cache import cache_app
     from fixedtime.cli.montecarlo import register as register_montecarlo
     from fixedtime.cli.report import register as register_report
 
     register_bound(app)
     register_montecarlo(app)
     register_report(app)
+    app.add_typer(cache_app, name="cache")
 
 
 _register_subcommands()

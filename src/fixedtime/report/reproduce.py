@@ -8,11 +8,8 @@ The papers are registered (:mod:`fixedtime.report.registry`); a paper that is a
 from __future__ import annotations
 
 import json
-import os
-import sys
 import time
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -87,76 +84,11 @@ def reproduce_paper(
 COLD_WALL_S: Mapping[str, float] = _registry.ColdWalls()
 
 
-def _worker(inbox: Any, results: Any) -> None:
-    """A process that reproduces papers one after another (tasks from ``inbox``, until
-    None), each in the Monte Carlo workers' XLA environment (one device, no intra-op
-    threads: the process keeps to one core), each outcome on ``results``. It imports the
-    toolkit once for all its papers and forgets each paper's programs after it; it ends
-    after Ctrl-C."""
-    import traceback
-
-    from fixedtime.batch.ahead import adopt_worker_env
-    from fixedtime.sim import programs
-
-    try:
-        while (task := _next_task(inbox)) is not None:
-            key, module, out_dir, mode, progress, claims_trials = task
-            REPRODUCTIONS[key] = module
-            try:
-                adopt_worker_env()
-                summary = reproduce_paper(key, out_dir, mode, progress, claims_trials, bar=False)
-            except ReproductionInterrupted as exc:
-                results.put((key, "interrupted", exc.doing))
-                return
-            except KeyboardInterrupt:
-                results.put((key, "interrupted", "starting"))
-                return
-            except BaseException:
-                results.put((key, "error", traceback.format_exc()))
-            else:
-                results.put((key, "done", summary))
-            programs.forget()
-    except KeyboardInterrupt:  # Ctrl-C while waiting for a paper
-        return
-
-
-def _next_task(inbox: Any) -> Any:
-    """The next task on ``inbox``; None once the parent process has ended (killed: no
-    process is left waiting for it)."""
-    import multiprocessing as mp
-    import queue as queues
-
-    parent = mp.parent_process()
-    while True:
-        try:
-            return inbox.get(timeout=1.0)
-        except queues.Empty:
-            if parent is not None and not parent.is_alive():
-                return None
-
-
-@dataclass
-class _Process:
-    """A :func:`_worker` process and its task queue."""
-
-    proc: Any
-    inbox: Any
-
-    @classmethod
-    def start(cls, ctx: Any, results: Any, n: int) -> _Process:
-        inbox = ctx.Queue()
-        proc = ctx.Process(target=_worker, args=(inbox, results), name=f"fixedtime-reproduce-{n}")
-        proc.start()
-        return cls(proc, inbox)
-
-    def end(self, timeout: float = 30.0) -> None:
-        """No more papers: let it exit (terminated if it has not after ``timeout``)."""
-        if self.proc.is_alive():
-            self.inbox.put(None)
-        self.proc.join(timeout)
-        if self.proc.is_alive():
-            self.proc.terminate()
-            self.proc.join()
+def _reproduce_in_process(key: str, module: str, *args: Any) -> Summary:
+    """:func:`reproduce_paper` in a process of :func:`reproduce_papers` (``module``: the
+    paper's, as registered in the parent)."""
+    REPRODUCTIONS[key] = module
+    return reproduce_paper(key, *args, bar=False)
 
 
 class ReproductionFailed(RuntimeError):
@@ -185,106 +117,15 @@ def reproduce_papers(
         for key in keys:
             yield key, reproduce_paper(key, out / key, mode, progress, claims_trials)
         return
-    import multiprocessing as mp
-    import queue as queues
+    from fixedtime.batch.processes import TasksFailed, TasksInterrupted, run_in_processes
 
-    ctx = mp.get_context("spawn")
-    results: Any = ctx.Queue()
-    waiting = sorted(keys, key=lambda k: -COLD_WALL_S.get(k, 0.0))
-    running: dict[str, _Process] = {}  # paper -> the process reproducing it
-    idle: list[_Process] = []
-    started = 0
-    failed: list[str] = []
-    interrupted: list[tuple[str, str]] = []
-
-    def settle(key: str, status: str, payload: Any) -> tuple[str, Summary] | None:
-        worker = running.pop(key)
-        if status == "interrupted":  # its process ends
-            worker.proc.join()
-            interrupted.append((key, payload))
-            return None
-        idle.append(worker)  # done or failed, it takes the next paper
-        if status == "done":
-            return key, payload
-        print(f"[{key}] failed:\n{payload}", file=sys.stderr, flush=True)
-        failed.append(key)
-        return None
-
+    tasks = {k: (k, REPRODUCTIONS[k], out / k, mode, progress, claims_trials) for k in keys}
     try:
-        while waiting or running:
-            while waiting and len(running) < jobs and not interrupted:
-                key = waiting.pop(0)
-                if not idle:
-                    idle.append(_Process.start(ctx, results, started))
-                    started += 1
-                running[key] = idle.pop()
-                running[key].inbox.put(
-                    (key, REPRODUCTIONS[key], out / key, mode, progress, claims_trials)
-                )
-            if not running:
-                break
-            try:
-                done = settle(*results.get(timeout=1.0))
-            except queues.Empty:
-                for key, worker in list(running.items()):
-                    if not worker.proc.is_alive() and worker.proc.exitcode != 0:
-                        running.pop(key)
-                        print(f"[{key}] its process ended with exit code {worker.proc.exitcode}",
-                              file=sys.stderr, flush=True)  # fmt: skip
-                        failed.append(key)
-                continue
-            if done is not None:
-                yield done
-    except KeyboardInterrupt:
-        waiting.clear()
-        yield from _stop(running, results, interrupted)
-        interrupted = interrupted or [("between papers", "starting the next")]
-    finally:  # a process still on a paper (the caller stopped early) exits after it
-        for worker in running.values():
-            worker.inbox.put(None)
-        for worker in idle:
-            worker.end()
-    if interrupted:
-        (paper, doing), *more = interrupted
-        raise ReproductionInterrupted(paper, doing, tuple(more))
-    if failed:
-        raise ReproductionFailed(f"reproduction failed in: {', '.join(failed)} (see above)")
-
-
-def _stop(
-    running: dict[str, _Process], results: Any, interrupted: list[tuple[str, str]]
-) -> list[tuple[str, Summary]]:
-    """After Ctrl-C: every running paper stops and says where (its process had the same
-    SIGINT from the terminal; after 5 s it is sent one, after 60 s more it is terminated).
-    Returns the summaries of papers that finished meanwhile."""
-    import queue as queues
-    import signal
-
-    finished: list[tuple[str, Summary]] = []
-    steps = [
-        (5.0, lambda w: os.kill(w.proc.pid, signal.SIGINT)),
-        (60.0, lambda w: w.proc.terminate()),
-    ]
-    deadline = time.monotonic() + steps[0][0]
-    while running:
-        try:
-            key, status, payload = results.get(timeout=0.5)
-        except queues.Empty:
-            for key, worker in list(running.items()):
-                if not worker.proc.is_alive():
-                    running.pop(key)
-                    interrupted.append((key, f"stopping (exit code {worker.proc.exitcode})"))
-            if running and time.monotonic() > deadline:
-                if not steps:
-                    break
-                _, act = steps.pop(0)
-                for worker in running.values():
-                    act(worker)
-                deadline = time.monotonic() + (steps[0][0] if steps else 10.0)
-            continue
-        running.pop(key).end()  # a paper that finished or failed meanwhile: no next one
-        if status == "done":
-            finished.append((key, payload))
-        else:
-            interrupted.append((key, payload if status == "interrupted" else "failing"))
-    return finished
+        yield from run_in_processes(
+            _reproduce_in_process, tasks, jobs, cost=lambda k: COLD_WALL_S.get(k, 0.0)
+        )
+    except TasksInterrupted as exc:
+        (paper, doing), *more = exc.stopped
+        raise ReproductionInterrupted(paper, doing, tuple(more)) from None
+    except TasksFailed as exc:
+        raise ReproductionFailed(f"reproduction failed in: {exc} (see above)") from None

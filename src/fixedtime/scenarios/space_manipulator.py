@@ -18,7 +18,6 @@ from the logged q, q', u_applied and d (:func:`lumped_truth`). Every key is sett
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -81,7 +80,6 @@ from fixedtime.scenarios.schema import (
     reals,
     vector,
 )
-from fixedtime.sim import programs
 from fixedtime.sim.loop import ClosedLoop
 
 PAPER = "space-manipulator-dobftsmc"
@@ -552,9 +550,9 @@ def _f_true_one(p_true: Any, p_model: Any, q: Any, qdot: Any, u: Any, d: Any) ->
     return lumped_uncertainty(p_true, p_model, q, qdot, qdd, d)
 
 
-@functools.partial(jax.jit, static_argnums=6)
-def _f_true_batch(p: Any, model: Any, q: Any, qdot: Any, u: Any, d: Any, _: None) -> Any:
-    """:func:`_f_true_one` over (trial, time); the last argument is the store's static."""
+@jax.jit
+def _f_true_batch(p: Any, model: Any, q: Any, qdot: Any, u: Any, d: Any) -> Any:
+    """:func:`_f_true_one` over (trial, time)."""
     over_time = jax.vmap(_f_true_one, in_axes=(None, None, 0, 0, 0, 0))
     return jax.vmap(over_time, in_axes=(0, None, 0, 0, 0, 0))(p, model, q, qdot, u, d)
 
@@ -568,8 +566,7 @@ def lumped_truth(
     model: SpaceManipulatorParams,
 ) -> np.ndarray:
     """f_true (eq. 10) from logs of shape (trials, time, 7), one true plant per trial;
-    NaN samples (a stopped trial) give NaN. A stored program (:mod:`fixedtime.sim.programs`):
-    a second process does not trace it."""
+    NaN samples (a stopped trial) give NaN."""
     args = [jnp.asarray(np.nan_to_num(a), dtype=float) for a in (q, qdot, u_applied, d)]
-    f = np.asarray(programs.call(_f_true_batch, (stack(true_params), model, *args), None))
+    f = np.asarray(_f_true_batch(stack(true_params), model, *args))
     return np.where(np.isnan(q).any(-1, keepdims=True), np.nan, f)

@@ -70,7 +70,6 @@ from fixedtime.scenarios.schema import (
     vectors,
 )
 from fixedtime.settings import SettingError
-from fixedtime.sim import programs
 from fixedtime.sim.loop import ClosedLoop
 
 PAPER = "uvms-ftdo-ismc"
@@ -486,15 +485,14 @@ def _mismatch_rows(
 
 
 # compiled once per shape: the parameters are arguments (one trial; a chunk of trials, each
-# with its own sampled plant, in one call); stored programs (fixedtime.sim.programs), so a
-# second process does not trace them; the last argument is the store's static (None)
-@functools.partial(jax.jit, static_argnums=5)
-def _model_mismatch(true: Any, nom: Any, q: Any, nu: Any, tau: Any, _: None) -> jax.Array:
+# with its own sampled plant, in one call)
+@jax.jit
+def _model_mismatch(true: Any, nom: Any, q: Any, nu: Any, tau: Any) -> jax.Array:
     return _mismatch_rows(true, nom, q, nu, tau)
 
 
-@functools.partial(jax.jit, static_argnums=5)
-def _model_mismatch_trials(true: Any, nom: Any, q: Any, nu: Any, tau: Any, _: None) -> jax.Array:
+@jax.jit
+def _model_mismatch_trials(true: Any, nom: Any, q: Any, nu: Any, tau: Any) -> jax.Array:
     return jax.vmap(_mismatch_rows)(true, nom, q, nu, tau)
 
 
@@ -520,7 +518,7 @@ def with_lumped_disturbance(ds: xr.Dataset, v: Mapping[str, Any]) -> xr.Dataset:
     true, nom = true_params(v), nominal_params(v)
     q, nu, tau, d = (_time_last(ds[k]) for k in ("q", "nu", "tau", "d"))
     flat = [jnp.asarray(a.reshape(-1, 6)) for a in (q, nu, tau)]
-    dm = programs.call(_model_mismatch, (true, nom, *flat), None)
+    dm = _model_mismatch(true, nom, *flat)
     return _lumped(ds, d, np.asarray(dm).reshape(q.shape))
 
 
@@ -533,7 +531,7 @@ def with_lumped_disturbance_trials(
     nom = stack([nominal_params(v) for v in values])
     q, nu, tau, d = (_time_last(ds[k]) for k in ("q", "nu", "tau", "d"))
     rows = [jnp.asarray(a.reshape(a.shape[0], -1, 6)) for a in (q, nu, tau)]
-    dm = programs.call(_model_mismatch_trials, (true, nom, *rows), None)
+    dm = _model_mismatch_trials(true, nom, *rows)
     return _lumped(ds, d, np.asarray(dm).reshape(q.shape))
 
 

@@ -33,7 +33,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import Array
-from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import ParameterError, require
@@ -447,93 +446,24 @@ def simulate(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:
     return programs.call(_simulate_jit, (loop, x0), cfg)
 
 
-def _batch_arguments(
-    loops: ClosedLoop, x0s: Array, cfg: SimConfig, split: bool = True
-) -> tuple[tuple, int, int]:
-    """(arguments of the batched program, trials, padding): on several host devices (one
-    per core) and with ``split``, the trials are padded to a multiple by repeating the
-    last one and the trial axis is sharded."""
+def _batch_arguments(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> tuple:
     x0s = jnp.asarray(x0s, dtype=float)
     require(x0s.ndim == 2, "x0s", "be a (trials, n_states) array")
     _check_state(loops, x0s[0], cfg)  # static attributes and the first state only
-    n, devices = x0s.shape[0], jax.local_devices()
-    if not split or len(devices) == 1 or n < len(devices):
-        return (loops, x0s), n, 0
-    pad = -n % len(devices)
-    grow = lambda a: jnp.concatenate([a, jnp.repeat(a[-1:], pad, axis=0)])  # noqa: E731
-    loops, x0s = jax.tree_util.tree_map(grow, (loops, x0s))
-    shard = NamedSharding(Mesh(np.asarray(devices), ("trial",)), PartitionSpec("trial"))
-    return jax.device_put((loops, x0s), shard), n, pad
+    return loops, x0s
 
 
-def simulate_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig, split: bool = True) -> SimOutput:
+def simulate_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> SimOutput:
     """Simulate a batch: ``loops`` has a leading trial axis on every leaf (see
-    :func:`fixedtime.core.pytree.stack`), ``x0s`` is (trials, n_states). ``split=False``
-    runs it as one program on one device, whatever the process has: the same numbers in
-    every process (a program split over devices is compiled otherwise and can differ in
-    the last bits, which a switching law amplifies)."""
-    args, n, pad = _batch_arguments(loops, x0s, cfg, split)
-    loaded = _LOADED.get(cfg)
-    if loaded is not None and _takes(loaded, args):
-        out = loaded(*args)
-    else:
-        out = programs.call(_simulate_batch_jit, args, cfg)
-    if not pad:
-        return out
-    per_trial = jax.tree_util.tree_map(lambda a: a[:n], out[1:])  # all but the time grid
-    return SimOutput(out.time, *per_trial)
+    :func:`fixedtime.core.pytree.stack`), ``x0s`` is (trials, n_states). One program on
+    one device, whatever the process has: the same numbers in every process."""
+    return programs.call(_simulate_batch_jit, _batch_arguments(loops, x0s, cfg), cfg)
 
 
-def compile_batch(
-    loops: ClosedLoop, x0s: Array, cfg: SimConfig, traced: Callable[[], None] | None = None
-) -> tuple[Any, str]:
-    """``simulate_batch(..., split=False)``'s program for these shapes, not run, and where
-    it came from (:func:`fixedtime.sim.programs.compile`): a stored one is neither traced
-    nor compiled, and one XLA compiles here is stored for the next process."""
-    args, _, _ = _batch_arguments(loops, x0s, cfg, split=False)
-    return programs.compile(_simulate_batch_jit, args, cfg, traced)
-
-
-# programs of compile_batch compiled by another process and loaded here (fixedtime.batch.ahead),
-# by SimConfig: a call of simulate_batch whose arguments they take runs them without a trace
-_LOADED: dict[SimConfig, Any] = {}
-
-
-def _takes(compiled: Any, args: tuple) -> bool:
-    """``compiled`` (a ``jax.stages.Compiled``) takes exactly these arguments: the same
-    pytree (static fields included) and the same shapes and dtypes."""
-    leaves, tree = jax.tree_util.tree_flatten((args, {}))
-    if tree != compiled.in_tree:
-        return False
-    infos = jax.tree_util.tree_leaves(compiled.args_info)
-    dtype = lambda x: x.dtype if hasattr(x, "dtype") else np.result_type(x)  # noqa: E731
-    return all(
-        (i.shape, i.dtype) == (np.shape(x), dtype(x)) for i, x in zip(infos, leaves, strict=True)
-    )
-
-
-def adopt_program(compiled: Any, loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> bool:
-    """Run :func:`simulate_batch` (``split=False``) through ``compiled``, ``compile_batch(loops,
-    x0s, cfg)``'s program compiled by another process, whenever the arguments have these
-    shapes; whether it takes them (if not, nothing changes)."""
-    args, _, _ = _batch_arguments(loops, x0s, cfg, split=False)
-    ok = _takes(compiled, args)
-    if ok:
-        _LOADED[cfg] = compiled
-    return ok
-
-
-def has_program(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> bool:
-    """A program adopted by :func:`adopt_program` takes these arguments."""
-    loaded = _LOADED.get(cfg)
-    return loaded is not None and _takes(loaded, _batch_arguments(loops, x0s, cfg, False)[0])
-
-
-def has_stored_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> bool:
-    """``simulate_batch(..., split=False)`` of these shapes runs a stored program (no trace;
-    :mod:`fixedtime.sim.programs`)."""
-    args, _, _ = _batch_arguments(loops, x0s, cfg, split=False)
-    return programs.has(_simulate_batch_jit, args, cfg)
+def compile_batch(loops: ClosedLoop, x0s: Array, cfg: SimConfig) -> str:
+    """Compile :func:`simulate_batch`'s program for these shapes without running it (into
+    JAX's persistent cache); where it came from (:func:`fixedtime.sim.programs.compile`)."""
+    return programs.compile(_simulate_batch_jit, _batch_arguments(loops, x0s, cfg), cfg)
 
 
 def output_shapes(loop: ClosedLoop, x0: Array, cfg: SimConfig) -> SimOutput:

@@ -1,35 +1,24 @@
-"""Compiled simulation programs kept on disk, so that a second run neither traces nor lowers.
+"""Simulation programs stored as ``jax.export`` artifacts, so that a second process does
+not trace them.
 
 JAX's persistent compilation cache (enabled in ``fixedtime/__init__.py``) saves XLA's
-compile, but its key is the lowered module: every process still traces the closed loop
-and lowers it before it can look the program up. For the arm paper's warm reproduction
-that was 18 of its 83 s (py-spy: ``trace_to_jaxpr`` and the MLIR lowering, once per
-program), and more for the larger plants.
+compile, but its key is the lowered module: every process still traces and lowers the
+closed loop first. Here a call exports its program instead (``jax.export``: versioned
+StableHLO) and writes it under a key of all it depends on; a later call deserializes it
+and runs ``exported.call`` under ``jax.jit``, which lowers only a wrapper and compiles
+through the persistent cache (arm fig2: 1.5 -> 0.7-1.1 s to the first call). Every call
+of a keyed program runs the exported one, cold or warm, so the numbers never depend on
+which; they equal the traced ``jax.jit`` program's, bit for bit (tested).
 
-Here a program XLA compiled in this process is also written, serialized
-(``jax.experimental.serialize_executable``), under a key of everything the traced program
-depends on, and a later call with the same key loads it instead of tracing:
-
-- the arguments' pytree structure with every static field (functions by module and
-  qualified name; a value whose text depends on the process, such as a closure or an
-  object shown by its address, makes the call unkeyed, so it is traced as before);
-- each leaf's shape, dtype and sharding, and the static configuration (``SimConfig``);
-- the source of fixedtime, and of the modules that define the tree's classes and static
-  functions, with what they import, where these lie outside the Python installation and
-  its site-packages (a plugin and its helpers); jax and jaxlib's versions, the XLA and
-  fixedtime environment variables, JAX's configuration and devices.
-
-A loaded program is the same executable, so every result is the same, bit for bit
-(tested). Only a program XLA compiled here serializes whole (one read from JAX's cache
-serializes without its kernels; see ``fixedtime.batch.ahead``), so a program first
-compiled before this store existed is stored the next time XLA compiles it. The output
-shapes of a program that is only planned, never run (``output_shapes``), are stored the
-same way. The files live in ``programs/`` of the compile cache directory
-(``FIXEDTIME_JAX_CACHE``; empty disables both), readable by their owner only.
-
-The key is the code as it is on disk, as ``jax.jit``'s own cache is the code as it was
-first traced: a function or constant replaced at run time (a monkeypatch) is not seen.
-``FIXEDTIME_STORE_PROGRAMS=0`` traces every program, as before this store.
+The key (:func:`program_key`) holds the arguments' pytree with every static field
+(functions by module and qualified name; a closure or an object shown by its address
+makes the call unkeyed: traced as before), each leaf's shape, dtype and sharding, the
+static configuration, :func:`code_version`, the CPU model, the ``XLA*`` variables and
+JAX's configuration and devices. Artifacts live in ``programs/<code version>/`` of the
+compile cache (``FIXEDTIME_JAX_CACHE``; empty, or ``FIXEDTIME_STORE_PROGRAMS=0``, stores
+none), owner-only; a file is loaded only if it is this user's and names its own key (a
+stale or damaged one is traced instead). The cache directory keeps at most
+``FIXEDTIME_CACHE_MAX_BYTES`` (default 2 GB), oldest files out first.
 """
 
 from __future__ import annotations
@@ -37,25 +26,35 @@ from __future__ import annotations
 import ast
 import contextlib
 import hashlib
+import importlib.metadata as metadata
 import json
 import os
 import pickle
+import platform
+import re
 import sys
 import sysconfig
 import threading
+import time
 import types
-import zlib
-from collections.abc import Callable, Iterator
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import jax
 
-_CACHE_HIT = "/jax/compilation_cache/cache_hits"  # jax.monitoring's events
-_COMPILED = "/jax/core/compile/backend_compile_duration"  # a compile or a cache read
+MAX_BYTES = 2 * 1024**3
 _LOCK = threading.Lock()
-_MEMORY: dict[str, tuple[Any, str]] = {}  # key -> (jax.stages.Compiled, "stored" or "cache")
+
+
+class Program(NamedTuple):
+    run: Any  # jax.jit(exported.call), taking the arguments' leaves
+    exported: Any  # jax.export.Exported
+    out_tree: Any
+    origin: str  # "stored" (read from its file) or "exported" (here)
+
+
+_MEMORY: dict[str, Program | None] = {}  # key -> program (None: cannot be exported)
 
 
 class _Unkeyed(Exception):
@@ -63,189 +62,141 @@ class _Unkeyed(Exception):
 
 
 def directory() -> Path | None:
-    """Where programs are stored (None: off, with the compile cache or by
-    ``FIXEDTIME_STORE_PROGRAMS=0``)."""
+    """Where the artifacts of this code version are stored (None: no store)."""
     root = jax.config.jax_compilation_cache_dir
     if not root or os.environ.get("FIXEDTIME_STORE_PROGRAMS", "1") == "0":
         return None
-    return Path(root) / "programs"
-
-
-@contextlib.contextmanager
-def watch_compile() -> Iterator[set[str]]:
-    """The jax.monitoring events this thread records inside the block."""
-    seen: set[str] = set()
-    me = threading.current_thread()
-
-    def listen(event: str, *_: Any, **__: Any) -> None:
-        if threading.current_thread() is me:
-            seen.add(event)
-
-    jax.monitoring.register_event_listener(listen)
-    jax.monitoring.register_event_duration_secs_listener(listen)
-    try:
-        yield seen
-    finally:
-        jax.monitoring.unregister_event_listener(listen)
-        jax.monitoring.unregister_event_duration_listener(listen)
-
-
-def compiled_here(seen: set[str]) -> bool:
-    """The events of :func:`watch_compile` say XLA compiled the program (not read from JAX's
-    cache): only then does it serialize whole."""
-    return _COMPILED in seen and _CACHE_HIT not in seen
+    return Path(root) / "programs" / code_version()[:16]
 
 
 def call(fn: Any, args: tuple, static: Any) -> Any:
     """``fn(*args, static)`` for a ``jax.jit`` function whose last argument is static,
-    through the stored program when there is one (stored after a compile otherwise)."""
-    key = _key(fn, args, static)
-    if key is None:
+    through its exported program (traced as ``fn`` if it has no key or cannot export)."""
+    program = _program(fn, args, static)
+    if program is None:
         return fn(*args, static)
-    return _compile(fn, args, static, key)[0](*args)
+    return jax.tree_util.tree_unflatten(program.out_tree, program.run(*jax.tree.leaves(args)))
 
 
-def compile(  # noqa: A001
-    fn: Any, args: tuple, static: Any, traced: Callable[[], None] | None = None
-) -> tuple[Any, str]:
-    """The program of ``fn(*args, static)`` and where it came from: ``"stored"`` (this
-    module), ``"compiled"`` (by XLA here; stored, and it serializes whole) or ``"cache"``
-    (JAX's persistent cache). ``traced()`` is called once the trace is done (or not
-    needed), before XLA compiles."""
-    return _compile(fn, args, static, _key(fn, args, static), traced)
+def compile(fn: Any, args: tuple, static: Any) -> str:  # noqa: A001
+    """Compile ``fn(*args, static)``'s program (so JAX's persistent cache holds it) without
+    running it; ``"stored"``, ``"exported"`` or ``"traced"`` (no store or no key)."""
+    program = _program(fn, args, static)
+    if program is None:
+        fn.lower(*args, static).compile()
+        return "traced"
+    program.run.lower(*jax.tree.leaves(args)).compile()
+    return program.origin
 
 
 def output_shapes(fn: Any, args: tuple, static: Any) -> Any:
-    """``fn.eval_shape(*args, static)``, from the stored program or the stored shapes when
-    there is one (no trace); shapes traced here are stored beside the programs (a program
-    only its shapes are asked of, such as a batch's one-trial layout, is never compiled)."""
-    key = _key(fn, args, static)
-    found = None if key is None else _lookup(key)
-    if found is not None:
-        return found[0].out_info
-    folder = directory()
-    path = None if key is None or folder is None else folder / f"{key}.shapes"
-    shapes = None if path is None else _read(path)
-    if shapes is None:
-        shapes = fn.eval_shape(*args, static)
-        if path is not None:
-            _write(path, shapes)
-    return shapes
-
-
-def has(fn: Any, args: tuple, static: Any) -> bool:
-    """A program for ``fn(*args, static)`` is loaded or stored (a call does not trace)."""
-    key = _key(fn, args, static)
-    return key is not None and _lookup(key) is not None
+    """``fn.eval_shape(*args, static)``, from the exported program when there is one."""
+    program = _program(fn, args, static)
+    if program is None:
+        return fn.eval_shape(*args, static)
+    avals = [jax.ShapeDtypeStruct(a.shape, a.dtype) for a in program.exported.out_avals]
+    return jax.tree_util.tree_unflatten(program.out_tree, avals)
 
 
 def forget() -> None:
-    """Drop the programs this process holds (its own and JAX's in-memory caches): a
-    process that moves on to other work (another paper) keeps no executable it will not
-    run again. The stored ones stay on disk."""
+    """Drop the programs this process holds (its own and JAX's in-memory caches); the
+    stored ones stay on disk."""
     with _LOCK:
         _MEMORY.clear()
     jax.clear_caches()
 
 
-def _key(fn: Any, args: tuple, static: Any) -> str | None:
-    if directory() is None:
-        return None
+def _program(fn: Any, args: tuple, static: Any) -> Program | None:
+    folder = directory()
     try:
-        return program_key(fn, args, static)
+        key = None if folder is None else program_key(fn, args, static)
     except _Unkeyed:
+        key = None
+    if key is None:
         return None
-
-
-def _lookup(key: str) -> tuple[Any, str] | None:
-    """(program, where it came from) in this process's memory, else from its file."""
     with _LOCK:
-        found = _MEMORY.get(key)
-    folder = directory()
-    if found is None and folder is not None:
-        program = read_program(folder / f"{key}.program")
-        if program is not None:
-            found = (program, "stored")
-            with _LOCK:
-                _MEMORY[key] = found
-    return found
+        if key in _MEMORY:
+            return _MEMORY[key]
+    program = read_program(folder / key, key) or _export(fn, args, static, folder / key, key)
+    with _LOCK:
+        _MEMORY[key] = program
+    return program
 
 
-def _compile(
-    fn: Any, args: tuple, static: Any, key: str | None, traced: Callable[[], None] | None = None
-) -> tuple[Any, str]:
-    found = None if key is None else _lookup(key)
-    if found is not None:
-        if traced is not None:
-            traced()
-        return found
-    with watch_compile() as seen:
-        lowered = fn.lower(*args, static)
-        if traced is not None:
-            traced()
-        program = lowered.compile()
-    source = "compiled" if compiled_here(seen) else "cache"
-    folder = directory()
-    if key is not None and folder is not None:
-        stored = source == "compiled" and write_program(folder / f"{key}.program", program)
-        with _LOCK:  # a later call takes it from memory, as stored or as JAX's
-            _MEMORY[key] = (program, "stored" if stored else "cache")
-    return program, source
+def _export(fn: Any, args: tuple, static: Any, path: Path, key: str) -> Program | None:
+    leaves, tree = jax.tree_util.tree_flatten(args)
+    out_trees = []
 
+    def flat(*xs: Any) -> list:
+        leaves_out, out_tree = jax.tree_util.tree_flatten(
+            fn(*jax.tree_util.tree_unflatten(tree, xs), static)
+        )
+        out_trees.append(out_tree)
+        return leaves_out
 
-def read_program(path: Path) -> Any:
-    """The program :func:`write_program` wrote to ``path`` (a ``jax.stages.Compiled``), or
-    None if there is none, or it is damaged or not this user's."""
-    from jax.experimental.serialize_executable import deserialize_and_load
-
-    found = _read(path)
     try:
-        (executable, in_tree, out_tree), device_ids = found
-        by_id = {d.id: d for d in jax.devices()}
-        devices = [by_id[i] for i in device_ids]  # the devices it was compiled for
-        return deserialize_and_load(executable, in_tree, out_tree, execution_devices=devices)
-    except Exception:  # noqa: BLE001 - none, damaged or foreign: trace and compile instead
+        exported = jax.export.export(jax.jit(flat))(*leaves)
+    except Exception:  # noqa: BLE001 - not exportable (a callback, say): traced each call
         return None
+    with contextlib.suppress(Exception):  # not stored: the next process exports it again
+        write_program(path, key, out_trees[0], exported.serialize())
+    return Program(jax.jit(exported.call), exported, out_trees[0], "exported")
 
 
-def write_program(path: Path, program: Any) -> bool:
-    """Write ``program`` (compiled by XLA in this process) to ``path`` atomically, readable
-    by its owner only; whether it was written."""
-    from jax.experimental.serialize_executable import serialize
-
-    try:
-        devices = [d.id for d in program.runtime_executable().local_devices()]
-        found = (serialize(program), devices)
-    except Exception:  # noqa: BLE001 - not stored: the next run traces, as without a store
-        return False
-    return _write(path, found)
-
-
-def _read(path: Path) -> Any:
-    """What :func:`_write` pickled to ``path``; None if there is none, or it is damaged or
-    not this user's (only this user's own files are unpickled)."""
+def read_program(path: Path, key: str) -> Program | None:
+    """The program written to ``path`` under ``key``; None if there is none, or it is
+    damaged, under another key, or not this user's."""
     try:
         if path.stat().st_uid != os.getuid():
             return None
-        return pickle.loads(zlib.decompress(path.read_bytes()))
+        data = path.read_bytes()
+        if data[:64] != key.encode():
+            return None
+        out_tree, blob = pickle.loads(data[64:])
+        exported = jax.export.deserialize(bytearray(blob))
+        return Program(jax.jit(exported.call), exported, out_tree, "stored")
     except Exception:  # noqa: BLE001 - none or damaged: trace instead
         return None
 
 
-def _write(path: Path, obj: Any) -> bool:
-    """Pickle ``obj`` to ``path`` (zlib level 1: a fifth of a program's size) atomically,
-    readable by its owner only; whether it was written."""
+def write_program(path: Path, key: str, out_tree: Any, blob: bytes) -> None:
+    """Write an artifact atomically (a reader sees all of it or nothing), owner-only, then
+    keep the cache directory within its bound (:func:`evict`)."""
     tmp = path.with_name(f"{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
+    path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
     try:
-        path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
-        tmp.write_bytes(zlib.compress(pickle.dumps(obj), 1))
+        tmp.write_bytes(key.encode() + pickle.dumps((out_tree, bytes(blob))))
         tmp.chmod(0o600)
-        tmp.replace(path)  # a reader sees all of it or nothing
-        return True
-    except Exception:  # noqa: BLE001 - not stored: the next run traces, as without a store
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        return False
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    evict(Path(jax.config.jax_compilation_cache_dir))
+
+
+def max_bytes() -> int:
+    """The cache directory's bound: ``FIXEDTIME_CACHE_MAX_BYTES``, default 2 GB."""
+    return int(os.environ.get("FIXEDTIME_CACHE_MAX_BYTES", MAX_BYTES))
+
+
+def entries(root: Path) -> list[tuple[Path, os.stat_result]]:
+    """Every file of the cache directory ``root`` (JAX's and the artifacts), oldest first."""
+    found = [(p, p.stat()) for p in root.rglob("*") if p.is_file()] if root.is_dir() else []
+    return sorted(found, key=lambda e: e[1].st_mtime)
+
+
+def evict(root: Path, limit: int | None = None, older_than_s: float | None = None) -> int:
+    """Remove the oldest files of ``root`` until it holds at most ``limit`` bytes (default
+    :func:`max_bytes`), and every file older than ``older_than_s``; how many went."""
+    found = entries(root)
+    size, now, removed = sum(s.st_size for _, s in found), time.time(), 0
+    limit = max_bytes() if limit is None else limit
+    for path, stat in found:
+        old = older_than_s is not None and now - stat.st_mtime > older_than_s
+        if size <= limit and not old:
+            continue
+        path.unlink(missing_ok=True)
+        size, removed = size - stat.st_size, removed + 1
+    return removed
 
 
 def program_key(fn: Any, args: tuple, static: Any) -> str:
@@ -257,19 +208,23 @@ def program_key(fn: Any, args: tuple, static: Any) -> str:
         "tree": _describe_tree(tree, modules),
         "leaves": [_describe_leaf(x) for x in leaves],
         "static": _text(static, modules),
-        "versions": [jax.__version__, _jaxlib_version()],
-        "env": {k: v for k, v in sorted(os.environ.items()) if k.startswith(("XLA", "FIXEDTIME"))},
+        "cpu": cpu_model(),
+        "env": {k: v for k, v in sorted(os.environ.items()) if k.startswith("XLA")},
         "config": {k: repr(v) for k, v in sorted(jax.config.values.items())},
         "devices": [str(d) for d in jax.devices()],
     }
-    parts["code"] = _code_digest(frozenset(modules))
+    parts["code"] = code_version(frozenset(modules))
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
 
 
-def _jaxlib_version() -> str:
-    import jaxlib
-
-    return jaxlib.__version__
+@cache
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``, else the platform's processor)."""
+    try:
+        found = re.search(r"^model name\s*:\s*(.+)$", Path("/proc/cpuinfo").read_text(), re.M)
+    except OSError:
+        found = None
+    return found.group(1).strip() if found else f"{platform.machine()} {platform.processor()}"
 
 
 def _describe_tree(tree: Any, modules: set[str]) -> Any:
@@ -291,9 +246,8 @@ def _describe_leaf(x: Any) -> list:
 
 
 def _name(obj: Any, modules: set[str]) -> str:
-    qual = getattr(obj, "__qualname__", None)
-    module = getattr(obj, "__module__", None)
-    if not qual or not module or "<" in qual or module in _SCRIPTS:
+    qual, module = getattr(obj, "__qualname__", None), getattr(obj, "__module__", None)
+    if not qual or not module or "<" in qual or module in ("__main__", "__mp_main__"):
         raise _Unkeyed(repr(obj))  # a lambda, a closure or a script's: no stable name
     if isinstance(obj, types.FunctionType) and obj.__closure__:
         raise _Unkeyed(repr(obj))
@@ -321,36 +275,53 @@ def _text(obj: Any, modules: set[str]) -> str:
     return f"{_name(type(obj), modules)}:{text}"
 
 
-_SCRIPTS = ("__main__", "__mp_main__")  # a script's or notebook's own module
-
-
 @cache
-def _code_digest(modules: frozenset[str]) -> str:
-    """sha256 of every source file of fixedtime, and of ``modules`` and what they import
-    (their import statements, recursively) where these lie outside the Python installation
-    and its site-packages (a plugin and its helpers), by path. The same in every process
-    that keys the same program, whatever else it imported. Once per process (and set of
-    modules), as near the import as the first program: the code a process runs is the
-    code it imported, so a file edited later must not key the old code's programs."""
-    files = set(_package_files())
+def code_version(modules: frozenset[str] = frozenset()) -> str:
+    """sha256 of the code a program runs: every source file of fixedtime; ``modules`` (a
+    tree's classes and static functions) and what they import, recursively, by content
+    outside the Python installation (a plugin and its helpers); and the name and version
+    of every distribution fixedtime requires, jaxlib, and those ``modules`` import from
+    site-packages (``importlib.metadata``). Once per process and set of modules: the code
+    a process runs is the code it imported."""
+    files, dists, tops = set(_package_files()), set(_required()), set()
     todo, seen = list(modules), set()
     while todo:
         name = todo.pop()
-        module = sys.modules.get(name)
-        path = getattr(module, "__file__", None)
+        path = getattr(sys.modules.get(name), "__file__", None)
         if name in seen or name.split(".")[0] == "fixedtime" or not path:
             continue
         seen.add(name)
         real = os.path.realpath(path)
         if real.startswith(_installed()):
+            tops.add(name.split(".")[0])
             continue
         files.add(real)
-        package = name if hasattr(module, "__path__") else name.rpartition(".")[0]
+        package = name if hasattr(sys.modules[name], "__path__") else name.rpartition(".")[0]
         todo.extend(_imports(real, package))
-    h = hashlib.sha256()
+    if tops:
+        by_top = metadata.packages_distributions()
+        dists.update(d for t in tops for d in by_top.get(t, ()))
+    h = hashlib.sha256(sys.version.encode())
+    for dist in sorted(dists):
+        h.update(f"{dist}=={_version(dist)}\0".encode())
     for path in sorted(files):
         h.update(path.encode() + b"\0" + _file_digest(path).encode())
     return h.hexdigest()
+
+
+def _required() -> list[str]:
+    try:
+        reqs = [r for r in metadata.requires("fixedtime") or [] if "extra ==" not in r]
+    except metadata.PackageNotFoundError:  # run from a source tree
+        reqs = ["jax", "jaxlie", "numpy", "scipy"]
+    return ["jaxlib", *(re.match(r"[A-Za-z0-9_.-]+", r).group(0) for r in reqs)]
+
+
+def _version(dist: str) -> str:
+    try:
+        return metadata.version(dist)
+    except metadata.PackageNotFoundError:
+        return "none"
 
 
 @cache
