@@ -1,62 +1,69 @@
-"""batch.ahead and the store's layout wait: a program compiled elsewhere runs only the
-calls it takes, and a worker writes only once the driver has laid out the store."""
+"""batch.ahead and the store's layout wait: the driver's compile is the program a batch
+call then runs (no trace, the traced program's bits), the workers' XLA environment, and a
+worker writes only once the driver has laid out the store."""
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 
 import jax
 import numpy as np
+import pytest
 
 from batch_support import FIG2, SHORT
-from fixedtime.batch.ahead import _first_lanes
+from fixedtime.batch.ahead import adopt_worker_env, first_batch, has_worker_env, worker_env
+from fixedtime.batch.executors import ChunkTask
 from fixedtime.batch.store import MANIFEST, wait_for_layout
-from fixedtime.batch.trials import monte_carlo_args, prepare_trial
+from fixedtime.batch.trials import monte_carlo_args
+from fixedtime.scenarios.registry import prepare
 from fixedtime.sim import loop as sim_loop
+from fixedtime.sim import programs
 
 
-def _lanes(n: int, batch: int, t_final: float = SHORT["t_final"]):
-    a = monte_carlo_args(FIG2, n, batch=batch, overrides={**SHORT, "t_final": t_final})
-    exps = [
-        prepare_trial(a.scenario, a.controller, a.overrides, a.seed, i, a.grid, a.model)[2]
-        for i in range(n)
-    ]
-    return (*_first_lanes(exps, batch), exps[0].config)
+@pytest.fixture
+def store(tmp_path, monkeypatch):
+    was = jax.config.jax_compilation_cache_dir
+    jax.config.update("jax_compilation_cache_dir", str(tmp_path))
+    monkeypatch.setattr(programs, "_MEMORY", {})
+    monkeypatch.delenv("FIXEDTIME_STORE_PROGRAMS", raising=False)
+    yield tmp_path
+    jax.config.update("jax_compilation_cache_dir", was)
 
 
-def test_an_adopted_program_runs_only_the_calls_it_takes():
-    lp, xs, cfg = _lanes(4, 4)
-    ref = sim_loop.simulate_batch(lp, xs, cfg, split=False)
-    compiled = Counting(sim_loop.compile_batch(lp, xs, cfg)[0])
-    try:
-        assert sim_loop.adopt_program(compiled, lp, xs, cfg)
-        assert sim_loop.has_program(lp, xs, cfg)
-        wider, wider_x, _ = _lanes(8, 8)
-        assert not sim_loop.has_program(wider, wider_x, cfg)  # other shapes
-        _, _, longer = _lanes(4, 4, t_final=0.4)
-        assert not sim_loop.has_program(lp, xs, longer)  # another SimConfig
-        assert not sim_loop.adopt_program(compiled, wider, wider_x, cfg)
-        out = sim_loop.simulate_batch(lp, xs, cfg, split=False)
-        sim_loop.simulate_batch(wider, wider_x, cfg, split=False)
-        assert compiled.calls == 1  # the 4-lane call only
-        leaves = zip(jax.tree_util.tree_leaves(out), jax.tree_util.tree_leaves(ref), strict=True)
-        for a, b in leaves:
-            np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
-    finally:
-        sim_loop._LOADED.clear()
+def test_the_compiled_ahead_program_is_what_the_batch_runs(store, monkeypatch):
+    """``compile_batch`` exports the first batch's program once; ``simulate_batch`` of the
+    same shapes then runs it without a trace, with the plain traced program's bits."""
+    args = monte_carlo_args(FIG2, 4, batch=4, overrides=SHORT)
+    config = prepare(args.scenario, args.controller, args.overrides)[3].config
+    lp, xs = first_batch(ChunkTask(args, 0, 0, 4, config))
+    ref = sim_loop._simulate_batch_jit(lp, np.asarray(xs, dtype=float), config)
+    assert sim_loop.compile_batch(lp, xs, config) == "exported"
+    traces = []
+    untraced = sim_loop._simulate
+    monkeypatch.setattr(
+        sim_loop, "_simulate", lambda *a, **k: (traces.append(1), untraced(*a, **k))[1]
+    )
+    out = sim_loop.simulate_batch(lp, xs, config)
+    assert traces == []
+    for a, b in zip(jax.tree.leaves(out), jax.tree.leaves(ref), strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    programs.forget()  # a worker: loads the driver's artifact, traces nothing
+    assert sim_loop.compile_batch(lp, xs, config) == "stored" and traces == []
 
 
-class Counting:
-    """A compiled program that counts its calls."""
-
-    def __init__(self, compiled) -> None:
-        self.compiled, self.calls = compiled, 0
-        self.in_tree, self.args_info = compiled.in_tree, compiled.args_info
-
-    def __call__(self, *args):
-        self.calls += 1
-        return self.compiled(*args)
+def test_the_workers_env_keeps_the_users_flags_once(monkeypatch):
+    monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_enable_fast_math=false")
+    assert not has_worker_env()
+    env = worker_env()
+    assert env["XLA_FLAGS"].startswith("--xla_cpu_enable_fast_math=false ")
+    assert "--xla_cpu_multi_thread_eigen=false" in env["XLA_FLAGS"]
+    assert "device_count" not in env["XLA_FLAGS"]
+    adopt_worker_env()
+    assert has_worker_env() and os.environ["XLA_FLAGS"] == env["XLA_FLAGS"]
+    adopt_worker_env()  # a child process adopting again adds nothing
+    assert os.environ["XLA_FLAGS"] == env["XLA_FLAGS"]
 
 
 def test_a_worker_waits_for_the_layout(tmp_path):

@@ -74,25 +74,12 @@ def test_sigkill_then_resume_on_local_cluster(plugin, tmp_path):
     )
 
 
-def test_workers_get_one_device_whatever_this_process_has():
-    """The workers' XLA flags start from the user's, not from the device-count flag this
-    process added for itself (which had split each worker's batch over two devices)."""
-    import fixedtime
-    from fixedtime.batch.ahead import worker_env
-
-    env = worker_env()
-    assert env["FIXEDTIME_HOST_DEVICES"] == "1"
-    assert "xla_cpu_multi_thread_eigen=false" in env["XLA_FLAGS"]
-    if "xla_force_host_platform_device_count" not in fixedtime.USER_XLA_FLAGS:
-        assert "xla_force_host_platform_device_count" not in env["XLA_FLAGS"]
-
-
 @pytest.mark.slow  # a LocalCluster start-up and a compile on a fresh cache
 def test_cli_compiles_once_ahead_of_the_workers(tmp_path):
-    """The CLI driver takes the workers' XLA environment and compiles the program while
-    they start; each worker waits for the flag and loads it (a worker that traced and
-    compiled it would record "wait"). The trials equal a synchronous in-process run,
-    bit for bit."""
+    """The CLI driver takes the workers' XLA environment and compiles the program before
+    it submits a chunk; each worker loads it (no chunk traces and exports a program: the
+    workers' keys are the driver's). The trials equal a synchronous in-process run, bit
+    for bit; a second run finds the artifact stored."""
     out = tmp_path / "ahead"
     argv = ["montecarlo", FIG2, "--trials", "16", "--chunk", "8", "--batch", "8"]
     argv += ["--workers", "2", "--set", "t_final=0.3", "--set", "output_dt=0.01"]
@@ -101,18 +88,16 @@ def test_cli_compiles_once_ahead_of_the_workers(tmp_path):
     subprocess.run([sys.executable, str(script)], env=env, check=True, timeout=600)
     manifest = mc.load_manifest(out)
     ahead = manifest["sessions"][-1]["compiled_ahead"]
-    assert ahead["program"] == "compiled" and ahead["wall_s"] > 0, ahead
-    assert all("wait and load" in c["stages_s"] for c in manifest["chunks"].values())
+    assert ahead["program"] == "exported" and ahead["wall_s"] > 0, ahead
+    assert [c["exported"] for c in manifest["chunks"].values()] == [0, 0], manifest["chunks"]
     ref = mc.run_montecarlo(FIG2, 16, chunk=8, batch=8, out_dir=tmp_path / "sync", **SYNC)
     assert_same_arrays(arrays(out), arrays(ref.out_dir))
-    # again: the driver finds the program the first run stored (fixedtime.sim.programs),
-    # and so does each worker, under the same key (loaded, not traced)
     warm = tmp_path / "warm"
     script = cli_script(tmp_path / "run_mc2.py", [*argv, "--out", str(warm), "--no-progress"])
     subprocess.run([sys.executable, str(script)], env=env, check=True, timeout=600)
     manifest = mc.load_manifest(warm)
     assert manifest["sessions"][-1]["compiled_ahead"]["program"] == "stored"
-    assert all("wait and load" in c["stages_s"] for c in manifest["chunks"].values())
+    assert [c["exported"] for c in manifest["chunks"].values()] == [0, 0]
     assert_same_arrays(arrays(warm), arrays(ref.out_dir))
 
 
@@ -130,27 +115,26 @@ if __name__ == "__main__":
     short = {"t_final": 0.3, "output_dt": 0.01}
     args = mc.monte_carlo_args("arm-admittance/fig2", 16, chunk=8, batch=8, overrides=short)
     config = prepare(args.scenario, args.controller, args.overrides)[3].config
-    simulate_batch(*first_batch(ChunkTask(args, 0, 0, 8, config)), config, split=False)
+    simulate_batch(*first_batch(ChunkTask(args, 0, 0, 8, config)), config)
     res = mc.run_montecarlo("arm-admittance/fig2", 16, chunk=8, batch=8, workers=1,
                             overrides=short, out_dir=sys.argv[1], progress=False)
     ahead = res.manifest["sessions"][-1]["compiled_ahead"]
-    print(json.dumps({"counts": res.counts, "ahead": ahead}))
+    exported = [c["exported"] for c in res.manifest["chunks"].values()]
+    print(json.dumps({"counts": res.counts, "ahead": ahead, "exported": exported}))
 """
 
 
 @pytest.mark.slow  # a LocalCluster start-up
 def test_a_library_run_after_the_same_program_ran_in_memory(tmp_path):
-    """A script that ran the batch's program itself (stored on its first run, loaded from
-    the store on its second), then a Monte Carlo run: the compile ahead finds the program
-    in this process's memory, where a program read from a cache serializes without its
-    kernels (handed over, the workers failed with "Function ... not found"), so it hands
-    nothing over and the workers load the stored one; every trial completes, equal to a
+    """A script that ran the batch's program itself (exported on its first run, loaded on
+    its second), then a Monte Carlo run: the compile ahead finds the program this process
+    holds, the worker loads it from the store; every trial completes, equal to a
     synchronous run."""
     script = tmp_path / "library_run.py"
     script.write_text(LIBRARY_RUN)
     env = {**os.environ, "FIXEDTIME_JAX_CACHE": str(tmp_path / "cache")}
     ref = mc.run_montecarlo(FIG2, 16, chunk=8, batch=8, out_dir=tmp_path / "sync", **SYNC)
-    for run in ("cold", "warm"):
+    for run, origin in (("cold", "exported"), ("warm", "stored")):
         out = tmp_path / run
         proc = subprocess.run(
             [sys.executable, str(script), str(out)], env=env, check=True, timeout=600,
@@ -158,5 +142,5 @@ def test_a_library_run_after_the_same_program_ran_in_memory(tmp_path):
         )  # fmt: skip
         record = json.loads(proc.stdout.strip().splitlines()[-1])
         assert record["counts"]["completed"] == 16, record
-        assert record["ahead"]["program"] == "stored", record
+        assert record["ahead"]["program"] == origin and record["exported"] == [0, 0], record
         assert_same_arrays(arrays(out), arrays(ref.out_dir))

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from fixedtime.cli_cache import cache_app
+from fixedtime.cli.cache import cache_app
 from fixedtime.controllers.arm_tsm import ArmTSM
 from fixedtime.core.pytree import replace
 from fixedtime.scenarios.registry import prepare

@@ -18,6 +18,7 @@ from typing import Any
 
 import pytest
 
+from fixedtime.batch.processes import TasksFailed, Worker, run_in_processes
 from fixedtime.report import reproduce as rp
 
 FAKE = "repro_support"
@@ -83,6 +84,20 @@ def test_a_paper_whose_process_dies_fails_and_the_next_takes_a_new_process(
     assert pids["after"] != pids["slow"]  # a new process, started while slow still ran
 
 
+def test_the_pool_runs_any_module_level_function_costliest_first():
+    """batch.processes knows nothing of papers: any module-level function, by task name;
+    a task that raises fails the run once the others are done."""
+    import operator
+
+    tasks = {"one": (1, 2), "two": (3, 4), "bad": (1, "x")}
+    cost = {"two": 3.0, "bad": 2.0, "one": 1.0}
+    got = []
+    with pytest.raises(TasksFailed, match="bad"):
+        for name, value in run_in_processes(operator.add, tasks, 1, cost=cost.get):
+            got.append((name, value))
+    assert got == [("two", 7), ("one", 3)]  # one process, the costliest first
+
+
 def test_jobs_must_be_positive(tmp_path, papers):
     keys = papers(tmp_path, {"a": {}})
     with pytest.raises(ValueError, match="jobs must be >= 1, got 0"):
@@ -95,6 +110,7 @@ SCRIPT = """
 import signal, sys
 signal.signal(signal.SIGINT, signal.default_int_handler)
 from fixedtime.cli import app
+from fixedtime.batch.processes import TasksFailed, Worker, run_in_processes
 from fixedtime.report import reproduce as rp
 rp.REPRODUCTIONS.clear()
 rp.REPRODUCTIONS.update({{k: "{fake}" for k in {keys!r}}})
@@ -191,10 +207,10 @@ def test_reproduce_parallel_equals_serial(tmp_path):
     ser = dict(rp.reproduce_papers(keys, tmp_path / "ser", claims_trials=0, jobs=1))
     ctx = mp.get_context("spawn")
     results = ctx.Queue()
-    worker = rp._Process.start(ctx, results, 0)
+    worker = Worker.start(ctx, rp._reproduce_in_process, results, 0)
     for key in keys:
-        worker.inbox.put((key, rp.REPRODUCTIONS[key], tmp_path / "one" / key, "simulate",
-                          False, 0))  # fmt: skip
+        args = (key, rp.REPRODUCTIONS[key], tmp_path / "one" / key, "simulate", False, 0)
+        worker.inbox.put((key, args))
     one = {}
     for _ in keys:
         key, status, summary = results.get(timeout=1800)

@@ -35,10 +35,11 @@ def worker_env() -> dict[str, str]:
     return {"XLA_FLAGS": " ".join([*flags, *(f for f in _WORKER_FLAGS if f not in flags)])}
 
 
-def adopt_worker_env() -> None:
-    """Give this process the workers' XLA environment: call it before JAX's backend
+def adopt_worker_env() -> bool:
+    """Give this process the workers' XLA environment (True): call it before JAX's backend
     starts (a command's first line), as XLA reads its flags then."""
     os.environ.update(worker_env())
+    return has_worker_env()
 
 
 def has_worker_env() -> bool:

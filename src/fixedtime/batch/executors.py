@@ -28,6 +28,7 @@ from fixedtime.batch.store import WAIT_S, wait_for_layout, write_chunk_files
 from fixedtime.batch.trials import MonteCarloArgs, check_config, load_plugins_once, prepare_trial
 from fixedtime.runner import interruptible
 from fixedtime.scenarios.registry import resolve
+from fixedtime.sim import programs
 from fixedtime.sim.loop import SimConfig
 
 # ----------------------------------------------------------------------------- the task
@@ -56,6 +57,7 @@ class ChunkResult:
     wall_time_s: float
     written: bool = False  # the chunk's arrays and metrics are on disk already
     stages: Mapping[str, float] = field(default_factory=dict)  # wall s: prepare, simulate, ...
+    exported: int = 0  # programs the chunk traced and exported (0: loaded, or held)
 
 
 def pin_to_core(core: int) -> int:
@@ -93,6 +95,7 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
         stages[name] = round(time.perf_counter() - t0 - sum(stages.values()), 3)
 
     load_plugins_once(task.plugins)
+    exported = len(programs.EXPORTED)
     a = task.args
     exps, samples, values_all = [], [], []
     for i in range(task.start, task.stop):
@@ -112,15 +115,17 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
     nominal = resolve(scenario, a.controller, a.overrides)
     metrics = chunk_metrics(scenario, ds, nominal)
     lap("metrics")
+    exported = len(programs.EXPORTED) - exported
     if task.out_dir is None:
-        return ChunkResult(task.index, ds, metrics, time.perf_counter() - t0, stages=stages)
+        wall = time.perf_counter() - t0
+        return ChunkResult(task.index, ds, metrics, wall, stages=stages, exported=exported)
     if not wait_for_layout(Path(task.out_dir)):
         raise TimeoutError(f"the store of {task.out_dir} was not laid out within {WAIT_S} s")
     write_chunk_files(Path(task.out_dir), ds, metrics, a, task.index)
     lap("write")
     statuses = ds[["exit_status", "stop_time"]]
     wall = time.perf_counter() - t0
-    return ChunkResult(task.index, statuses, metrics, wall, written=True, stages=stages)
+    return ChunkResult(task.index, statuses, metrics, wall, True, stages, exported)
 
 
 # ----------------------------------------------------------------------------- executors

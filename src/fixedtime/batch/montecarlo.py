@@ -362,6 +362,7 @@ def _run_tasks(
                     "diverged": _diverged(result.dataset),
                     "wall_time_s": round(result.wall_time_s, 3),
                     "stages_s": dict(result.stages),
+                    "exported": result.exported,
                 }
             manifest["chunks"][str(task.index)] = rec
             save_manifest(out, update_counts(manifest, args.n_trials))

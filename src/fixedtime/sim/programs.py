@@ -55,6 +55,7 @@ class Program(NamedTuple):
 
 
 _MEMORY: dict[str, Program | None] = {}  # key -> program (None: cannot be exported)
+EXPORTED: list[str] = []  # the keys this process exported (traced), in order
 
 
 class _Unkeyed(Exception):
@@ -138,6 +139,7 @@ def _export(fn: Any, args: tuple, static: Any, path: Path, key: str) -> Program 
         exported = jax.export.export(jax.jit(flat))(*leaves)
     except Exception:  # noqa: BLE001 - not exportable (a callback, say): traced each call
         return None
+    EXPORTED.append(key)
     with contextlib.suppress(Exception):  # not stored: the next process exports it again
         write_program(path, key, out_trees[0], exported.serialize())
     return Program(jax.jit(exported.call), exported, out_trees[0], "exported")
