@@ -11,6 +11,10 @@ results). The modules, bottom up:
   fsynced writes;
 * :mod:`~fixedtime.batch.executors`: the chunk task and where it runs (this process, a
   pinned Dask LocalCluster, a scheduler address);
+* :mod:`~fixedtime.batch.ahead`: the workers' XLA environment and the driver's compile
+  of their program before it submits;
+* :mod:`~fixedtime.batch.processes`: named tasks in N processes, the longest first (the
+  papers of ``fixedtime reproduce all``);
 * :mod:`~fixedtime.batch.montecarlo`: :func:`run_montecarlo`, :func:`run_sweep`,
   :func:`replay_trial` and :func:`estimate_cost`, which create or resume ``DIR`` and run it.
 

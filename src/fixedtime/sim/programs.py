@@ -1,24 +1,17 @@
-"""Simulation programs stored as ``jax.export`` artifacts, so that a second process does
-not trace them.
+"""Simulation programs stored as ``jax.export`` artifacts: a second process neither traces
+nor lowers them, and compiles them through JAX's persistent cache (``fixedtime/__init__``).
 
-JAX's persistent compilation cache (enabled in ``fixedtime/__init__.py``) saves XLA's
-compile, but its key is the lowered module: every process still traces and lowers the
-closed loop first. Here a call exports its program instead (``jax.export``: versioned
-StableHLO) and writes it under a key of all it depends on; a later call deserializes it
-and runs ``exported.call`` under ``jax.jit``, which lowers only a wrapper and compiles
-through the persistent cache (arm fig2: 1.5 -> 0.7-1.1 s to the first call). Every call
-of a keyed program runs the exported one, cold or warm, so the numbers never depend on
-which; they equal the traced ``jax.jit`` program's, bit for bit (tested).
-
-The key (:func:`program_key`) holds the arguments' pytree with every static field
-(functions by module and qualified name; a closure or an object shown by its address
-makes the call unkeyed: traced as before), each leaf's shape, dtype and sharding, the
-static configuration, :func:`code_version`, the CPU model, the ``XLA*`` variables and
-JAX's configuration and devices. Artifacts live in ``programs/<code version>/`` of the
-compile cache (``FIXEDTIME_JAX_CACHE``; empty, or ``FIXEDTIME_STORE_PROGRAMS=0``, stores
-none), owner-only; a file is loaded only if it is this user's and names its own key (a
-stale or damaged one is traced instead). The cache directory keeps at most
-``FIXEDTIME_CACHE_MAX_BYTES`` (default 2 GB), oldest files out first.
+A keyed call exports its program (versioned StableHLO) into ``programs/<code version>/``
+of the compile cache (``FIXEDTIME_JAX_CACHE``; empty or ``FIXEDTIME_STORE_PROGRAMS=0``: no
+store), owner-only; later calls, here or in another process, run ``exported.call`` under
+``jax.jit`` (arm fig2, first call: 1.5 s traced, 0.7-1.1 s loaded). Cold or warm, a keyed
+call runs the exported program, whose numbers equal the traced ``jax.jit`` program's bit
+for bit (tested). The key (:func:`program_key`) holds the arguments' pytree with its
+static fields, the leaves' shapes, dtypes and shardings, the static configuration,
+:func:`code_version`, the CPU model, the ``XLA*`` variables and JAX's configuration; a
+closure or a value shown by its address leaves the call unkeyed (traced). A file is read
+only if it is this user's and names its own key (a stale or damaged one: traced instead).
+The cache keeps at most ``FIXEDTIME_CACHE_MAX_BYTES`` (2 GB), oldest files out first.
 """
 
 from __future__ import annotations
