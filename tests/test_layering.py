@@ -29,13 +29,7 @@ DESIGN = Path(__file__).resolve().parents[1] / "docs" / "design.md"
 
 # Imports that break the table today, each removed by a change under way; delete an entry
 # once its import is gone (test_known_exceptions_still_exist fails until you do).
-KNOWN_EXCEPTIONS: dict[tuple[str, str], str] = {
-    # scenarios and report never call the compile cache layer: the compile-caching change
-    # moves these calls into sim and batch
-    ("fixedtime.scenarios.uvms", "fixedtime.sim.programs"): "compile caching",
-    ("fixedtime.scenarios.space_manipulator", "fixedtime.sim.programs"): "compile caching",
-    ("fixedtime.report.reproduce", "fixedtime.sim.programs"): "compile caching",
-}
+KNOWN_EXCEPTIONS: dict[tuple[str, str], str] = {}
 # Import cycles between modules today (none; an entry is a set of module names)
 KNOWN_CYCLES: list[set[str]] = []
 
