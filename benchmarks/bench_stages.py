@@ -92,7 +92,6 @@ def child(case: str, stages: str, lanes: int, out: str) -> dict:
     env = {
         **os.environ,
         "FIXEDTIME_JAX_CACHE": "",
-        "FIXEDTIME_HOST_DEVICES": "1",
         "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1",
     }
     cmd = [sys.executable, "-c", CHILD, sid, ctrl, t_final, stages, str(lanes), out]

@@ -41,16 +41,14 @@ that states a result is chosen by a verdict or a number, e.g.
 A paper is registered with :func:`fixedtime.report.registry.register_paper` when its module
 is imported; the built-in papers are found by their templates.
 
-Porting a paper written as a module with its own ``reproduce()`` (``report/arm_admittance.py``
-is the worked example): move its measures, perturbations and checks to
-``report/<paper>_claims.py`` (shared helpers from :mod:`fixedtime.report.signals`); turn its
-``RUNS`` into :class:`PaperRun` s; make each figure a function of the
-:class:`Reproduction` that returns the figure; make each table a :class:`Table`; put what
-the prose needs beyond the claims into ``derive``; write the prose as
-``templates/<key>.md.j2``, one branch per verdict where a sentence states a result; end the
-module with ``PAPER = register_paper(Paper(...))`` and remove the paper's entry from
-``registry._MODULE_ONLY``. ``fixedtime report DIR`` (a replay) then re-renders the saved runs
-with the new code: its CSVs must be identical byte for byte to those of the old code.
+A new paper follows ``report/arm_admittance.py``: its measures, perturbations and checks
+in ``report/<paper>_claims.py`` (shared helpers from :mod:`fixedtime.report.signals`); its
+runs as :class:`PaperRun` s; each figure a function of the :class:`Reproduction` that
+returns the figure; each table a :class:`Table`; what the prose needs beyond the claims in
+``derive``; the prose as ``templates/<key>.md.j2``, one branch per verdict where a sentence
+states a result; the module ends with ``PAPER = register_paper(Paper(...))``. ``fixedtime
+report DIR`` (a replay) re-renders saved runs with changed code, so a change of a report's
+structure is checked by comparing its CSVs byte for byte.
 """
 
 from __future__ import annotations

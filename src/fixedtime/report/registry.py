@@ -19,21 +19,15 @@ from fixedtime.report.paper import TEMPLATE_SUFFIX, TEMPLATES, Paper
 
 PAPERS: dict[str, Paper] = {}
 
-# Papers written as a module with ``reproduce(out_dir, runs, claims_trials) -> Summary`` and
-# ``N_RUNS`` instead of a Paper: key -> (module, cold wall time [s], two papers at a time on
-# the 2-core reference machine, docs/benchmarks.md). An entry goes when its paper is a Paper.
-_MODULE_ONLY: dict[str, tuple[str, float]] = {}
-
 
 def _builtin() -> dict[str, str]:
     keys = sorted(
         p.name.removesuffix(TEMPLATE_SUFFIX) for p in TEMPLATES.glob(f"*{TEMPLATE_SUFFIX}")
     )
-    found = {k: f"fixedtime.report.{k.replace('-', '_')}" for k in keys}
-    return {**{k: m for k, (m, _) in _MODULE_ONLY.items()}, **found}
+    return {k: f"fixedtime.report.{k.replace('-', '_')}" for k in keys}
 
 
-# paper key -> the module that reproduces it (registers a Paper, or a module-only paper)
+# paper key -> the module that reproduces it (it registers its Paper when imported)
 REPRODUCTIONS: dict[str, str] = _builtin()
 
 
@@ -57,8 +51,6 @@ def load_paper(key: str) -> tuple[Paper | None, ModuleType]:
 
 def cold_wall_s(key: str) -> float:
     """The expected cold wall time of reproducing ``key`` (0 if it declares none)."""
-    if key in _MODULE_ONLY and REPRODUCTIONS.get(key) == _MODULE_ONLY[key][0]:
-        return _MODULE_ONLY[key][1]
     try:
         paper, _ = load_paper(key)
     except (KeyError, ImportError):
