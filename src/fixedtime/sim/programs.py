@@ -36,7 +36,7 @@ from typing import Any, NamedTuple
 
 import jax
 
-MAX_BYTES = 2 * 1024**3
+MAX_BYTES = 2 * 10**9
 _LOCK = threading.Lock()
 
 
