@@ -20,6 +20,7 @@ from fixedtime.core.fusion import computed_once
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import length, nonnegative, require
 from fixedtime.plants.actuators import is_concrete
+from fixedtime.references.base import TrajectoryReference
 
 __all__ = [
     "QuadrotorReference",
@@ -53,17 +54,20 @@ def quadrotor_tracking_error(ref: QuadrotorReference, y: Any) -> Array:
     return jnp.concatenate([e_pos, e_psi[None]])
 
 
-def _signals(ref: QuadrotorReference) -> dict[str, Array]:
-    return {
-        "eta_d": ref.position,
-        "eta_d_dot": ref.velocity,
-        "eta_d_ddot": ref.acceleration,
-        "psi_d": jnp.asarray(ref.yaw),
-    }
+class _QuadrotorTrajectory(TrajectoryReference):
+    """Logs eta_d, eta_d', eta_d'' and psi_d of the trajectory."""
+
+    def reference_signals(self, ref: QuadrotorReference) -> dict[str, Array]:
+        return {
+            "eta_d": ref.position,
+            "eta_d_dot": ref.velocity,
+            "eta_d_ddot": ref.acceleration,
+            "psi_d": jnp.asarray(ref.yaw),
+        }
 
 
 @pytree_dataclass
-class QuadrotorSmoothReference:
+class QuadrotorSmoothReference(_QuadrotorTrajectory):
     """eta_d = center + amp sin(omega t + phase) per axis, psi_d = yaw_amp sin(yaw_omega t).
 
     Defaults (ours): a tilted ellipse in x-y (radius 2 m, 0.5 rad/s) with z oscillating by
@@ -110,19 +114,9 @@ class QuadrotorSmoothReference:
             yaw_acc=-ya * yw**2 * ys,
         )
 
-    def init(self, t0: Array, y0: Any) -> tuple:
-        return ()
-
-    def output(self, t: Array, r: tuple, y: Any) -> tuple[QuadrotorReference, dict[str, Array]]:
-        ref = self.trajectory(t)
-        return ref, _signals(ref)
-
-    def derivative(self, t: Array, r: tuple, y: Any) -> tuple:
-        return ()
-
 
 @pytree_dataclass
-class QuadrotorStepReference:
+class QuadrotorStepReference(_QuadrotorTrajectory):
     """Piecewise-constant set points: (positions[k], yaws[k]) for times[k] <= t < times[k+1].
 
     Derivatives are zero (steps are smoothed by the controllers' tracking differentiators,
@@ -170,13 +164,3 @@ class QuadrotorStepReference:
         yaw = jnp.asarray(self.yaws, dtype=float)[k]
         z3, z = jnp.zeros(3), jnp.zeros(())
         return QuadrotorReference(pos, z3, z3, yaw, z, z)
-
-    def init(self, t0: Array, y0: Any) -> tuple:
-        return ()
-
-    def output(self, t: Array, r: tuple, y: Any) -> tuple[QuadrotorReference, dict[str, Array]]:
-        ref = self.trajectory(t)
-        return ref, _signals(ref)
-
-    def derivative(self, t: Array, r: tuple, y: Any) -> tuple:
-        return ()

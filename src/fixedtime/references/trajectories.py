@@ -12,6 +12,7 @@ from jax import Array
 from fixedtime.core.fusion import computed_once
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import length, nonnegative, require
+from fixedtime.references.base import TrajectoryReference
 from fixedtime.references.joint import JointReference
 
 
@@ -19,8 +20,15 @@ def _vec(x: tuple[float, ...]) -> Array:
     return jnp.asarray(x, dtype=float)
 
 
+class _JointTrajectory(TrajectoryReference):
+    """Logs q_des, the desired joint angles."""
+
+    def reference_signals(self, ref: JointReference) -> dict[str, Array]:
+        return {"q_des": ref.q}
+
+
 @pytree_dataclass
-class ArmExponentialReference:
+class ArmExponentialReference(_JointTrajectory):
     """q_d(t) = offset + a e^{-rate_a t} + b e^{-rate_b t}, per joint (arm paper, Sec. IV-B).
 
     Defaults are the interaction study's trajectory::
@@ -54,19 +62,9 @@ class ArmExponentialReference:
         qdd = self.rate_a**2 * a + self.rate_b**2 * b
         return JointReference(q, qd, qdd)
 
-    def init(self, t0: Array, y0: object) -> tuple:
-        return ()
-
-    def output(self, t: Array, r: tuple, y: object) -> tuple[JointReference, dict]:
-        ref = self.trajectory(t)
-        return ref, {"q_des": ref.q}
-
-    def derivative(self, t: Array, r: tuple, y: object) -> tuple:
-        return ()
-
 
 @pytree_dataclass
-class SinusoidalJointReference:
+class SinusoidalJointReference(_JointTrajectory):
     """q_d,i(t) = offset_i + amplitude_i sin(frequency_i t + phase_i).
 
     ``frequency`` is an angular frequency in rad/s (sin(0.5 t) has frequency 0.5), not Hz.
@@ -91,13 +89,3 @@ class SinusoidalJointReference:
         arg = w * t + _vec(self.phase)
         s, c = computed_once(jnp.sin(arg), jnp.cos(arg))
         return JointReference(_vec(self.offset) + amp * s, amp * w * c, -amp * w**2 * s)
-
-    def init(self, t0: Array, y0: object) -> tuple:
-        return ()
-
-    def output(self, t: Array, r: tuple, y: object) -> tuple[JointReference, dict]:
-        ref = self.trajectory(t)
-        return ref, {"q_des": ref.q}
-
-    def derivative(self, t: Array, r: tuple, y: object) -> tuple:
-        return ()
