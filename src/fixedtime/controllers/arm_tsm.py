@@ -43,11 +43,13 @@ import jax.numpy as jnp
 from jax import Array
 
 from fixedtime.controllers.arm_nsft import TrueArmModel
+from fixedtime.controllers.stateless import StatelessController
 from fixedtime.controllers.tsm import (
     TSMGains,
     check_switching,
     switching_function,
     tsm_equivalent_acceleration,
+    tsm_errors,
     tsm_reaching_rate,
     tsm_surface,
     tsm_switch,
@@ -65,7 +67,7 @@ _SRC = "Feng, Yu & Man 2002 (arm paper ref. [9])"
 
 
 @pytree_dataclass
-class ArmTSM:
+class ArmTSM(StatelessController):
     """Non-singular TSM of rigid manipulators (Feng, Yu, Man 2002); stateless."""
 
     gains: TSMGains = TSMGains()
@@ -85,23 +87,13 @@ class ArmTSM:
         require(len(tuple(self.gains.K)) == 2, "K", "have 2 entries (2-link arm)", _SRC)
         check_switching(self.switching, self.Phi)
 
-    def init(self, t0: Array, y0: ArmMeasurement, ref0: JointReference) -> tuple:
-        return ()
-
     def output(
         self, t: Array, z: tuple, y: ArmMeasurement, ref: JointReference
     ) -> tuple[Array, dict[str, Array]]:
         g = self.gains
-        e = jnp.asarray(y.q) - jnp.asarray(ref.q)
-        edot = jnp.asarray(y.qdot) - jnp.asarray(ref.qdot)
-        s = tsm_surface(g, e, edot)
+        e, edot, s = tsm_errors(g, y.q, y.qdot, ref.q, ref.qdot)
         M, C, G, _ = self.model.terms((), y.q, y.qdot)
         switch = tsm_switch(g, M, switching_function(self.switching, self.Phi)(s))
         a = tsm_equivalent_acceleration(g, edot, jnp.asarray(ref.qddot))
         tau = matvec(M, a) + matvec(C, y.qdot) + G - y.tau_e + switch
         return tau, {"s": s, "e_manifold": e, "tau_switch": switch}
-
-    def derivative(
-        self, t: Array, z: tuple, y: ArmMeasurement, ref: JointReference, u_applied: Array
-    ) -> tuple:
-        return ()

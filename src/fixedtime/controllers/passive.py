@@ -7,6 +7,7 @@ from typing import Any
 import jax.numpy as jnp
 from jax import Array
 
+from fixedtime.controllers.stateless import StatelessController
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import require
 
@@ -14,7 +15,7 @@ __all__ = ["Passive"]
 
 
 @pytree_dataclass
-class Passive:
+class Passive(StatelessController):
     """u = 0 of size ``input_dim``; stateless (z = ()), no signals."""
 
     input_dim: int = static_field()
@@ -22,11 +23,5 @@ class Passive:
     def __post_init__(self) -> None:
         require(int(self.input_dim) >= 1, "input_dim", f"be >= 1 (got {self.input_dim})")
 
-    def init(self, t0: Array, y0: Any, ref0: Any) -> tuple:
-        return ()
-
     def output(self, t: Array, z: tuple, y: Any, ref: Any) -> tuple[Array, dict[str, Array]]:
         return jnp.zeros(int(self.input_dim)), {}
-
-    def derivative(self, t: Array, z: tuple, y: Any, ref: Any, u_applied: Array) -> tuple:
-        return ()

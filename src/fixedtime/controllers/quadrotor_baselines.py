@@ -50,6 +50,7 @@ from fixedtime.controllers.quadrotor_nftbs import (
     thrust_command,
     translational_table2,
 )
+from fixedtime.controllers.stateless import StatelessController
 from fixedtime.core.functions import sig
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import in_open, positive, require
@@ -203,7 +204,7 @@ def ftpd(e: Array, edot: Array, k: tuple, a2: float, b2: float) -> Array:
 
 
 @pytree_dataclass
-class QuadrotorFTPD:
+class QuadrotorFTPD(StatelessController):
     """Fixed-time PD cascade, both loops feedback-linearised (stateless, z = ())."""
 
     params: QuadrotorParams = dataclasses.field(default_factory=QuadrotorParams)
@@ -235,18 +236,12 @@ class QuadrotorFTPD:
         sig_ = {"u_eta": u_eta, "u_bar_eta": u_bar, "rho_d": rho_d, "e_rho": e_rho}
         return jnp.concatenate([u_f[None], tau]), sig_
 
-    def init(self, t0, y0, ref0) -> tuple:
-        return ()
-
-    def derivative(self, t, z, y, ref, u_applied) -> tuple:
-        return ()
-
 
 # ------------------------------------------------------------------ backstepping
 
 
 @pytree_dataclass
-class QuadrotorBackstepping:
+class QuadrotorBackstepping(StatelessController):
     """Classical backstepping, each loop (stateless, exact alpha' since alpha is linear)::
 
         alpha = q_d' - c1 e,  e2 = q' - alpha,  alpha' = q_d'' - c1 (q' - q_d')
@@ -289,9 +284,3 @@ class QuadrotorBackstepping:
         tau = _torque(v_rho, y, P, invert=True)
         sig_ = {"u_eta": u_eta, "u_bar_eta": u_bar, "rho_d": rho_d, "e_rho": e_rho}
         return jnp.concatenate([u_f[None], tau]), sig_
-
-    def init(self, t0, y0, ref0) -> tuple:
-        return ()
-
-    def derivative(self, t, z, y, ref, u_applied) -> tuple:
-        return ()

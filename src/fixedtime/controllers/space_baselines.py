@@ -45,6 +45,7 @@ import jax.numpy as jnp
 from jax import Array
 
 from fixedtime.controllers.space_dobftsmc import SpaceManipulatorModel, safe_norm
+from fixedtime.controllers.stateless import StatelessController
 from fixedtime.core.blocks import SignalInfo
 from fixedtime.core.functions import abs_pow, sat_boundary_layer, sig
 from fixedtime.core.pytree import pytree_dataclass
@@ -127,7 +128,7 @@ def ftsmc_surface(g: FTSMCGains, e1: Array, e2: Array) -> dict[str, Array]:
 
 
 @pytree_dataclass
-class FTSMC:
+class FTSMC(StatelessController):
     """Fixed-time terminal SMC baseline, eq. (46) with sat of eq. (47) for sgn; stateless."""
 
     gains: FTSMCGains = FTSMCGains()
@@ -144,9 +145,6 @@ class FTSMC:
         n = getattr(self.model, "n_joints", None)
         if n is not None:
             require(self.gains.n_joints == n, "alpha1", f"have {n} entries (joints)", "eq. (46)")
-
-    def init(self, t0: Array, y0: Any, ref0: JointReference) -> tuple:
-        return ()
 
     def output(
         self, t: Array, z: tuple, y: Any, ref: JointReference
@@ -169,9 +167,6 @@ class FTSMC:
         u1 = c0 + H0 @ v1
         u2 = -H0 @ (r * w * (g.gamma_a * sig(s, g.m2 / g.n2) + g.gamma_b * sig(s, g.p2 / g.q2)))
         return u1 + u2, {"s": s, "norm_s": safe_norm(s), "u1": u1, "u2": u2}
-
-    def derivative(self, t: Array, z: tuple, y: Any, ref: JointReference, u_applied: Array):
-        return ()
 
 
 # ----------------------------------------------------------------------------- ANFTSMC

@@ -36,6 +36,7 @@ __all__ = [
     "TSMGains",
     "switching_function",
     "tsm_equivalent_acceleration",
+    "tsm_errors",
     "tsm_reaching_rate",
     "tsm_surface",
     "tsm_switch",
@@ -76,6 +77,15 @@ class TSMGains:
 def tsm_surface(g: TSMGains, e: Array, edot: Array) -> Array:
     """s = e + beta^-1 sig^(p/q)(e'), e = x - x_r."""
     return e + sig(edot, g.p / g.q) / g.beta
+
+
+def tsm_errors(
+    g: TSMGains, x: Array, xdot: Array, x_r: Array, xdot_r: Array
+) -> tuple[Array, Array, Array]:
+    """e = x - x_r, e' = x' - x_r' and the surface s of :func:`tsm_surface`."""
+    e = jnp.asarray(x) - jnp.asarray(x_r)
+    edot = jnp.asarray(xdot) - jnp.asarray(xdot_r)
+    return e, edot, tsm_surface(g, e, edot)
 
 
 def tsm_reaching_rate(g: TSMGains, edot: Array) -> Array:

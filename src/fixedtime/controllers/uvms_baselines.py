@@ -33,12 +33,13 @@ from typing import ClassVar
 import jax.numpy as jnp
 from jax import Array
 
+from fixedtime.controllers.stateless import StatelessController
 from fixedtime.controllers.tsm import (
     TSMGains,
     check_switching,
     switching_function,
     tsm_equivalent_acceleration,
-    tsm_surface,
+    tsm_errors,
 )
 from fixedtime.core.blocks import SignalInfo
 from fixedtime.core.pytree import pytree_dataclass, static_field
@@ -66,7 +67,7 @@ def ntsmc_gains(
 
 
 @pytree_dataclass
-class UvmsNTSMC:
+class UvmsNTSMC(StatelessController):
     """Feng-Yu-Man NTSMC in task space (shared TSM core); stateless, no observer."""
 
     gains: TSMGains = ntsmc_gains()
@@ -83,24 +84,16 @@ class UvmsNTSMC:
         length("K", self.gains.K, 6, "one switching gain per eta channel")
         check_switching(self.switching, self.boundary_layer, "boundary_layer")
 
-    def init(self, t0: Array, y0: UvmsMeasurement, ref0: TaskReference) -> tuple:
-        return ()
-
     def output(
         self, t: Array, z: tuple, y: UvmsMeasurement, ref: TaskReference
     ) -> tuple[Array, dict[str, Array]]:
         g = self.gains
-        e1 = jnp.asarray(y.eta) - jnp.asarray(ref.eta)
-        e2 = jnp.asarray(y.eta_dot) - jnp.asarray(ref.eta_dot)
-        s = tsm_surface(g, e1, e2)
+        e1, e2, s = tsm_errors(g, y.eta, y.eta_dot, ref.eta, ref.eta_dot)
         sw = switching_function(self.switching, self.boundary_layer)(s)
         a = tsm_equivalent_acceleration(g, e2, jnp.asarray(ref.eta_ddot))
         a = a - jnp.asarray(g.K) * sw  # tau = J^T (M_eta (a - K sw) + h_eta)
         tau = task_torque(task_terms(self.model, y.q, y.nu), a)
         return tau, {"s": s, "e_dot": e2}
-
-    def derivative(self, t: Array, z: tuple, y, ref, u_applied: Array) -> tuple:
-        return ()
 
 
 @pytree_dataclass
@@ -118,7 +111,7 @@ class BSMCGains:
 
 
 @pytree_dataclass
-class UvmsBSMC:
+class UvmsBSMC(StatelessController):
     """Backstepping sliding mode control in task space; stateless, no observer."""
 
     gains: BSMCGains = BSMCGains()
@@ -134,9 +127,6 @@ class UvmsBSMC:
     def __post_init__(self) -> None:
         check_switching(self.switching, self.boundary_layer, "boundary_layer")
 
-    def init(self, t0: Array, y0: UvmsMeasurement, ref0: TaskReference) -> tuple:
-        return ()
-
     def output(
         self, t: Array, z: tuple, y: UvmsMeasurement, ref: TaskReference
     ) -> tuple[Array, dict[str, Array]]:
@@ -149,6 +139,3 @@ class UvmsBSMC:
         a = jnp.asarray(ref.eta_ddot) - c1 * e2 - e1 - c2 * s - K * sw
         tau = task_torque(task_terms(self.model, y.q, y.nu), a)
         return tau, {"s": s, "e_dot": e2}
-
-    def derivative(self, t: Array, z: tuple, y, ref, u_applied: Array) -> tuple:
-        return ()
