@@ -5,6 +5,7 @@ functions the controller shares (:mod:`fixedtime.controllers.space_dobftsmc`).""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any, ClassVar
 
@@ -87,17 +88,10 @@ def theorem1_bound(m: float, n: float, p: float, q: float, c1: float, c2: float)
     return q / ((q - p) * c1) * one_minus_log1p_over(c1 / c2) + n / ((c1 + c2) * m)
 
 
-@register
-@pytree_dataclass
-class SmTheorem1(FixedTimeSystem):
-    """Fast fixed-time stable system, Theorem 1, eq. (11):
-    x' = -N(x) (c1 sig^{1+sigma0}(x) + c2 sig^{lambda0}(x)).
-
-    On |x| >= 1: -N (c1 + c2) sig^{1 + m0/n0}(x); on |x| < 1:
-    -N (c1 sig^{p0/q0}(x) + c2 sig^{2 p0/q0 - 1}(x)). Defaults: the paper gives no numbers
-    for Theorem 1; we take Table 2's analogous surface values (m1, n1, p1, q1, k_a, k_b,
-    s_m, s_n, s_r).
-    """
+@dataclasses.dataclass(frozen=True)
+class _Theorem1Parameters(FixedTimeSystem):
+    """The parameters of Theorem 1, eq. (11), and their checks (Remark 2's FTSS1 and FTSS2
+    take the same keys)."""
 
     m0: int = 9  # positive odd integer, m0 > n0 (Table 2, m1)
     n0: int = 7  # positive odd integer (Table 2, n1)
@@ -109,11 +103,7 @@ class SmTheorem1(FixedTimeSystem):
     s_b: float = 0.5  # > 0 (Table 2, s_n)
     s_c: float = 1.0  # > 0, exponent of |x| in N on |x| >= 1 (Table 2, s_r)
 
-    name: ClassVar[str] = "sm-theorem1"
-    paper: ClassVar[str] = SM
-    equation: ClassVar[str] = "Theorem 1, eq. (11); bound eq. (12)/(17)"
     keys: ClassVar[tuple[str, ...]] = ("m0", "n0", "p0", "q0", "c1", "c2", "s_a", "s_b", "s_c")
-    kinks: ClassVar[tuple[float, ...]] = (1.0,)
 
     def __post_init__(self) -> None:
         src = "Theorem 1 eq. (11)"
@@ -121,6 +111,24 @@ class SmTheorem1(FixedTimeSystem):
         check_mnpq(src, "0", self.m0, self.n0, self.p0, self.q0, 0.5)
         for k in ("c1", "c2", "s_a", "s_b", "s_c"):
             v.positive(k, getattr(self, k), src)
+
+
+@register
+@pytree_dataclass
+class SmTheorem1(_Theorem1Parameters):
+    """Fast fixed-time stable system, Theorem 1, eq. (11):
+    x' = -N(x) (c1 sig^{1+sigma0}(x) + c2 sig^{lambda0}(x)).
+
+    On |x| >= 1: -N (c1 + c2) sig^{1 + m0/n0}(x); on |x| < 1:
+    -N (c1 sig^{p0/q0}(x) + c2 sig^{2 p0/q0 - 1}(x)). Defaults: the paper gives no numbers
+    for Theorem 1; we take Table 2's analogous surface values (m1, n1, p1, q1, k_a, k_b,
+    s_m, s_n, s_r).
+    """
+
+    name: ClassVar[str] = "sm-theorem1"
+    paper: ClassVar[str] = SM
+    equation: ClassVar[str] = "Theorem 1, eq. (11); bound eq. (12)/(17)"
+    kinks: ClassVar[tuple[float, ...]] = (1.0,)
 
     def sigma0(self, x: ArrayLike) -> Array:
         """sigma_0 of eq. (11): m0/n0 on |x| > 1, p0/q0 - 1 on |x| < 1."""
@@ -147,7 +155,7 @@ class SmTheorem1(FixedTimeSystem):
 
 @register
 @pytree_dataclass
-class SmFTSS1(FixedTimeSystem):
+class SmFTSS1(_Theorem1Parameters):
     """FTSS1 of Remark 2 (Zuo): x' = -c1 sig^{m0/n0}(x) - c2 sig^{p0/q0}(x).
 
     With W = |x|^{1 - p0/q0} the settling time is q0/(q0-p0) int_0^{W0} dW/(c1 W^zeta + c2),
@@ -156,23 +164,9 @@ class SmFTSS1(FixedTimeSystem):
     unused.
     """
 
-    m0: int = 9
-    n0: int = 7
-    p0: int = 15
-    q0: int = 17
-    c1: float = 0.8
-    c2: float = 0.6
-    s_a: float = 0.5  # unused
-    s_b: float = 0.5  # unused
-    s_c: float = 1.0  # unused
-
     name: ClassVar[str] = "sm-ftss1"
     paper: ClassVar[str] = SM
     equation: ClassVar[str] = "Remark 2, FTSS1 (Zuo); bound n0/(c1(m0-n0)) + q0/(c2(q0-p0))"
-    keys: ClassVar[tuple[str, ...]] = SmTheorem1.keys
-
-    def __post_init__(self) -> None:
-        SmTheorem1.__post_init__(self)  # type: ignore[arg-type]
 
     def zeta(self) -> float:
         """zeta = 1 + (m0 - n0) q0 / (n0 (q0 - p0)) (Remark 2)."""
@@ -190,31 +184,18 @@ class SmFTSS1(FixedTimeSystem):
 
 @register
 @pytree_dataclass
-class SmFTSS2(FixedTimeSystem):
+class SmFTSS2(_Theorem1Parameters):
     """FTSS2 of Remark 2 (Ni): x' = -c1 sig^{1/2 + m0/(2n0) + (m0/(2n0) - 1/2) sgn(|x|-1)}(x)
     - c2 sig^{p0/q0}(x), i.e. exponent m0/n0 on |x| > 1 and 1 on |x| < 1.
 
-    Eq. (18) with zeta = 1 + (m0-n0) q0/(n0 (q0-p0)) is exact for FTSS2.
+    Eq. (18) with zeta = 1 + (m0-n0) q0/(n0 (q0-p0)) is exact for FTSS2. s_a, s_b, s_c are
+    accepted (same keys as Theorem 1) and unused.
     """
-
-    m0: int = 9
-    n0: int = 7
-    p0: int = 15
-    q0: int = 17
-    c1: float = 0.8
-    c2: float = 0.6
-    s_a: float = 0.5  # unused
-    s_b: float = 0.5  # unused
-    s_c: float = 1.0  # unused
 
     name: ClassVar[str] = "sm-ftss2"
     paper: ClassVar[str] = SM
     equation: ClassVar[str] = "Remark 2, FTSS2 (Ni), eq. (18); bound = sup of exact eq. (18)"
-    keys: ClassVar[tuple[str, ...]] = SmTheorem1.keys
     kinks: ClassVar[tuple[float, ...]] = (1.0,)
-
-    def __post_init__(self) -> None:
-        SmTheorem1.__post_init__(self)  # type: ignore[arg-type]
 
     zeta = SmFTSS1.zeta
 
