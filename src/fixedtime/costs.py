@@ -325,6 +325,33 @@ ASSEMBLY_FACTOR = 2.0
 RUN_SHRINK = ("t_final", "output_dt")
 
 
+def _one_controller_plan(
+    command: str,
+    scenario: Scenario,
+    controller: str,
+    cfg: SimConfig,
+    lay: Layout,
+    trials: int,
+    **sizes_and_time: Any,
+) -> Plan:
+    """A plan of one controller: the fields that follow from its config and log layout
+    (step and sample counts, channels, the file of ``trials`` trials), and the rest given."""
+    steps, control, samples = step_counts(cfg)
+    return Plan(
+        command=command,
+        scenario=scenario.id,
+        controllers=(controller,),
+        config=cfg,
+        trials=trials,
+        steps=steps,
+        control_samples=control,
+        output_samples=samples,
+        channels=lay.channels,
+        file_bytes=dataset_bytes(lay, samples, trials),
+        **sizes_and_time,
+    )
+
+
 def plan_run(
     scenario: Scenario,
     controller: str,
@@ -337,7 +364,7 @@ def plan_run(
     cfg = exp.config
     lay = layout(scenario, values, exp)
     _, _, trials = _first(exp)
-    steps, control, samples = step_counts(cfg)
+    samples = step_counts(cfg)[2]
     log = lay.per_sample_log * samples * trials
     carry = lay.carry * trials
     pr = probe(exp) if timed else None
@@ -351,20 +378,16 @@ def plan_run(
             f"{f' ({trials} trials batched)' if trials > 1 else ''}; simulation only, "
             "not writing or figures; compile measured on the probe's program"
         )
-    return Plan(
-        command="run",
-        scenario=scenario.id,
-        controllers=(controller,),
-        config=cfg,
-        trials=trials,
-        steps=steps,
-        control_samples=control,
-        output_samples=samples,
-        channels=lay.channels,
+    return _one_controller_plan(
+        "run",
+        scenario,
+        controller,
+        cfg,
+        lay,
+        trials,
         log_bytes=log,
         carry_bytes=carry,
         memory_bytes=int(ASSEMBLY_FACTOR * log) + carry,
-        file_bytes=dataset_bytes(lay, samples, trials),
         file_kind="NetCDF file",
         shrink=RUN_SHRINK,
         time_s=time_s,
@@ -415,7 +438,7 @@ def plan_montecarlo(
     ``batch`` lanes, ``workers`` at once; ``prepare_s`` is one trial's preparation."""
     cfg = exp0.config
     lay = layout(scenario, values, exp0)
-    steps, control, samples = step_counts(cfg)
+    samples = step_counts(cfg)[2]
     width = min(chunk, n_trials)
     chunk_log = lay.per_sample_log * samples * width
     log = chunk_log * (workers + 1)
@@ -447,20 +470,16 @@ def plan_montecarlo(
             else ""
         )
     ]
-    return Plan(
-        command=command,
-        scenario=scenario.id,
-        controllers=(controller,),
-        config=cfg,
-        trials=n_trials,
-        steps=steps,
-        control_samples=control,
-        output_samples=samples,
-        channels=lay.channels,
+    return _one_controller_plan(
+        command,
+        scenario,
+        controller,
+        cfg,
+        lay,
+        n_trials,
         log_bytes=log,
         carry_bytes=carry,
         memory_bytes=memory,
-        file_bytes=dataset_bytes(lay, samples, n_trials),
         file_kind="Zarr store",
         shrink=(*RUN_SHRINK, "--chunk", "--batch", "--workers", "--trials (disk)"),
         time_s=time_s,
