@@ -13,6 +13,7 @@ Every key below is settable with ``--set KEY=VALUE``; ``fixedtime params ID`` li
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -350,12 +351,19 @@ def _build_fig3_5(v: Mapping[str, Any], controller: Any, name: str) -> Experimen
     return Experiment(loop, _x0(v), sim_config(v, events))
 
 
+# what the two studies share: paper, family, model context, metrics, Monte Carlo sampler
+_scenario = functools.partial(
+    Scenario,
+    paper=PAPER,
+    family=FAMILY,
+    context=_context,
+    metrics=_metrics,
+    sample=_sample,
+)
 FIG2 = register_scenario(
-    Scenario(
+    _scenario(
         id="arm-admittance/fig2",
-        paper=PAPER,
         title="Comparison study: non-singular fixed-time SMC vs TSM (Sec. IV-A, Fig. 2)",
-        family=FAMILY,
         params={
             **_common(t_final=5.0, output_dt=1e-3, disturbance="none"),
             "q0": Param((1.1, 1.5), "rad", "Sec. IV-A"),
@@ -372,18 +380,13 @@ FIG2 = register_scenario(
         paper_controllers=("nsft", "tsm"),
         default_controller="nsft",
         build=_build_fig2,
-        context=_context,
-        metrics=_metrics,
-        sample=_sample,
         spread=_spread_fig2,
     )
 )
 FIG3_5 = register_scenario(
-    Scenario(
+    _scenario(
         id="arm-admittance/fig3-5",
-        paper=PAPER,
         title="Interaction study: admittance-modified reference, RBF model (Sec. IV-B, Figs. 3-5)",
-        family=FAMILY,
         params={
             **_common(t_final=25.0, output_dt=5e-3, disturbance="paper"),
             "q0": Param((0.6, 1.8), "rad", "Sec. IV-B"),
@@ -429,9 +432,6 @@ FIG3_5 = register_scenario(
         paper_controllers=("nsft-rbf",),
         default_controller="nsft-rbf",
         build=_build_fig3_5,
-        context=_context,
-        metrics=_metrics,
-        sample=_sample,
         spread=_spread_fig3_5,
     )
 )

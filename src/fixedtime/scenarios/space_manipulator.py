@@ -175,27 +175,25 @@ register_controller(
         "the paper's DOBFTSMC: predefined-time DOB (eq. 20-24) + fast fixed-time SMC (eq. 32-38)",
     )
 )
-register_controller(
-    ControllerSpec(
-        "ftsmc",
-        FAMILY,
-        lambda v, ctx: FTSMC(
-            gains=_tuples(_take(FTSMCGains, v)), model=SpaceManipulatorModel(ctx["model"])
-        ),
-        _keys(FTSMCGains(), "Table 3"),
-        "fixed-time terminal SMC of Ref. [33], eq. (46)-(47)",
-    )
+
+
+def _register_baseline(name: str, law: type, gains: type, description: str) -> None:
+    """Register a comparison law of Sec. 4.2: its Table 3 gains, the nominal model."""
+
+    def build(v: Mapping[str, Any], ctx: Mapping[str, Any]) -> Any:
+        return law(gains=_tuples(_take(gains, v)), model=SpaceManipulatorModel(ctx["model"]))
+
+    register_controller(ControllerSpec(name, FAMILY, build, _keys(gains(), "Table 3"), description))
+
+
+_register_baseline(
+    "ftsmc", FTSMC, FTSMCGains, "fixed-time terminal SMC of Ref. [33], eq. (46)-(47)"
 )
-register_controller(
-    ControllerSpec(
-        "anftsmc",
-        FAMILY,
-        lambda v, ctx: ANFTSMC(
-            gains=_tuples(_take(ANFTSMCGains, v)), model=SpaceManipulatorModel(ctx["model"])
-        ),
-        _keys(ANFTSMCGains(), "Table 3"),
-        "adaptive nonsingular fast terminal SMC of Ref. [34], eq. (48)-(49)",
-    )
+_register_baseline(
+    "anftsmc",
+    ANFTSMC,
+    ANFTSMCGains,
+    "adaptive nonsingular fast terminal SMC of Ref. [34], eq. (48)-(49)",
 )
 register_controller(
     ControllerSpec("passive", FAMILY, lambda v, ctx: Passive(input_dim=7), {}, "zero torque")
@@ -296,39 +294,38 @@ def _observer_params(t_final: float) -> dict[str, Param]:
     }
 
 
+# the observer studies of Sec. 4.1: the observer alone on the Sec. 4.1 signal
+_observer_scenario = functools.partial(
+    Scenario,
+    paper=PAPER,
+    family=OBSERVER_FAMILY,
+    paper_controllers=("predefined-time-observer",),
+    default_controller="predefined-time-observer",
+    metrics=_observer_metrics,
+)
 FIG4 = register_scenario(
-    Scenario(
+    _observer_scenario(
         id="space-manipulator/fig4",
-        paper=PAPER,
         title="Predefined-time observer from six initial states, T_d = 1 s (Sec. 4.1, Fig. 4)",
-        family=OBSERVER_FAMILY,
         params={
             **_observer_params(2.0),
             "x_hat0s": Param(
                 SEC41_INITIAL_STATES, "1", f"{OURS} (Fig. 4 prints none)", "", reals()
             ),
         },
-        paper_controllers=("predefined-time-observer",),
-        default_controller="predefined-time-observer",
         build=_build_fig4,
-        metrics=_observer_metrics,
     )
 )
 FIG5 = register_scenario(
-    Scenario(
+    _observer_scenario(
         id="space-manipulator/fig5",
-        paper=PAPER,
         title="Predefined-time observer for six T_d from x_hat(0) = 2 (Sec. 4.1, Fig. 5)",
-        family=OBSERVER_FAMILY,
         params={
             **_observer_params(12.0),
             "x_hat0": Param(2.0, "1", "Sec. 4.1"),
             "T_ds": Param(SEC41_T_D, "s", "Sec. 4.1", "one trial per predefined time", reals(gt=0)),
         },
-        paper_controllers=("predefined-time-observer",),
-        default_controller="predefined-time-observer",
         build=_build_fig5,
-        metrics=_observer_metrics,
     )
 )
 
@@ -473,38 +470,34 @@ def _arm_params(disturbance: str, t_final: float, output_dt: float) -> dict[str,
     }
 
 
+# the closed-loop studies of Sec. 4.2-4.3: the arm, the model context, f_true derived
+_arm_scenario = functools.partial(
+    Scenario,
+    paper=PAPER,
+    family=FAMILY,
+    default_controller="dobftsmc",
+    build=_build_arm,
+    context=_context,
+    metrics=_arm_metrics,
+    derive=lambda ds, v: with_f_true(ds, v),
+    derive_trials=lambda ds, values: with_f_true_trials(ds, values),
+)
 TABLES = register_scenario(
-    Scenario(
+    _arm_scenario(
         id="space-manipulator/tables4-6",
-        paper=PAPER,
         title="DOBFTSMC vs FTSMC vs ANFTSMC under d(t), 0.9 x masses (Sec. 4.2, Tables 4-6)",
-        family=FAMILY,
         params=_arm_params("sec4", 5.0, 2e-3),
         paper_controllers=("dobftsmc", "ftsmc", "anftsmc"),
-        default_controller="dobftsmc",
-        build=_build_arm,
-        context=_context,
-        metrics=_arm_metrics,
         spread=_spread,
-        derive=lambda ds, v: with_f_true(ds, v),
-        derive_trials=lambda ds, values: with_f_true_trials(ds, values),
     )
 )
 MONTECARLO = register_scenario(
-    Scenario(
+    _arm_scenario(
         id="space-manipulator/montecarlo",
-        paper=PAPER,
         title="30-run Monte Carlo: masses +-10 %, Weierstrass-type disturbance (Sec. 4.3)",
-        family=FAMILY,
         params=_arm_params("sec4.3", 5.0, 5e-3),
         paper_controllers=("dobftsmc",),
-        default_controller="dobftsmc",
-        build=_build_arm,
-        context=_context,
-        metrics=_arm_metrics,
         sample=_sample,
-        derive=lambda ds, v: with_f_true(ds, v),
-        derive_trials=lambda ds, values: with_f_true_trials(ds, values),
     )
 )
 

@@ -356,21 +356,26 @@ def _common(case: int | str) -> dict[str, Param]:
 
 
 # ----------------------------------------------------------------------------- building
+# the model keys of Table 1: scalars and per-axis / per-link tuples
+_TABLE1_SCALARS = ("m_vehicle", "I_vehicle", "net_weight")
+_TABLE1_TUPLES = (
+    "m_links",
+    "I_links",
+    "added_mass",
+    "linear_damping",
+    "quadratic_damping",
+    "link_lengths",
+    "link_com",
+    "mount",
+    "joint_damping",
+)
+
+
 def nominal_params(v: Mapping[str, Any]) -> uvms.UvmsParams:
     """The controller's model: Table 1 keys as given (no scale)."""
     return uvms.UvmsParams(
-        m_vehicle=float(v["m_vehicle"]),
-        m_links=tuple(v["m_links"]),
-        I_vehicle=float(v["I_vehicle"]),
-        I_links=tuple(v["I_links"]),
-        added_mass=tuple(v["added_mass"]),
-        linear_damping=tuple(v["linear_damping"]),
-        quadratic_damping=tuple(v["quadratic_damping"]),
-        link_lengths=tuple(v["link_lengths"]),
-        link_com=tuple(v["link_com"]),
-        mount=tuple(v["mount"]),
-        joint_damping=tuple(v["joint_damping"]),
-        net_weight=float(v["net_weight"]),
+        **{k: float(v[k]) for k in _TABLE1_SCALARS},
+        **{k: tuple(v[k]) for k in _TABLE1_TUPLES},
         link_added_inertia=v["link_added_inertia"],
     )
 
