@@ -43,7 +43,7 @@ import jax.numpy as jnp
 from jax import Array
 
 from fixedtime.controllers.arm_nsft import TrueArmModel
-from fixedtime.controllers.stateless import StatelessController
+from fixedtime.controllers.contract import StatelessController
 from fixedtime.controllers.tsm import (
     TSMGains,
     check_switching,

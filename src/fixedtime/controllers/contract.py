@@ -1,4 +1,5 @@
-"""The stateless controller: a static law u = k(t, y, ref) with no internal state."""
+"""Mix-ins that supply parts of the controller contract (:mod:`fixedtime.core.blocks`)
+from the part a law defines: no state at all, or one fused evaluation of output and state."""
 
 from __future__ import annotations
 
@@ -17,3 +18,27 @@ class StatelessController:
 
     def derivative(self, t: Array, z: tuple, y: Any, ref: Any, u_applied: Array) -> tuple:
         return ()
+
+
+class OutputFromRate:
+    """Mix-in for a continuous-time law that defines ``output_and_rate(t, z, y, ref) ->
+    (u, signals, rate)``: ``output`` and ``derivative`` are its parts."""
+
+    def output(self, t: Array, z: Any, y: Any, ref: Any) -> tuple[Array, dict[str, Array]]:
+        u, signals, _ = self.output_and_rate(t, z, y, ref)  # type: ignore[attr-defined]
+        return u, signals
+
+    def derivative(self, t: Array, z: Any, y: Any, ref: Any, u_applied: Array) -> Any:
+        return self.output_and_rate(t, z, y, ref)[2](u_applied)  # type: ignore[attr-defined]
+
+
+class OutputFromUpdate:
+    """Mix-in for a sampled-data law that defines ``output_and_update(t, z, y, ref) ->
+    (u, signals, next_state)``: ``output`` and ``update`` are its parts."""
+
+    def output(self, t: Array, z: Any, y: Any, ref: Any) -> tuple[Array, dict[str, Array]]:
+        u, signals, _ = self.output_and_update(t, z, y, ref)  # type: ignore[attr-defined]
+        return u, signals
+
+    def update(self, t: Array, z: Any, y: Any, ref: Any, u_applied: Array) -> Any:
+        return self.output_and_update(t, z, y, ref)[2](u_applied)  # type: ignore[attr-defined]

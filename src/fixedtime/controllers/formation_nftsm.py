@@ -49,6 +49,7 @@ import numpy as np
 from jax import Array
 from jax.typing import ArrayLike
 
+from fixedtime.controllers.contract import OutputFromUpdate
 from fixedtime.core import se3
 from fixedtime.core.blocks import SignalInfo
 from fixedtime.core.functions import abs_pow, sig
@@ -442,7 +443,7 @@ _FN = ("follower", "neighbour")
 
 
 @pytree_dataclass
-class FormationNFTSM:
+class FormationNFTSM(OutputFromUpdate):
     """Eq. 51-55 for n followers, sampled at ``sample_time`` (see the module docstring).
 
     ``fuzzy=0`` drops the FLS (W xi = 0, no adaptation; the ablation's "no fuzzy"),
@@ -639,15 +640,6 @@ class FormationNFTSM:
             return FormationState(z.W + float(self.sample_time) * W_dot, hist)
 
         return u.reshape(-1), signals, next_state
-
-    def output(self, t: Array, z: FormationState, y: FormationMeasurement, ref: Any):
-        u, signals, _ = self.output_and_update(t, z, y, ref)
-        return u, signals
-
-    def update(
-        self, t: Array, z: FormationState, y: FormationMeasurement, ref: Any, u_applied: Array
-    ) -> FormationState:
-        return self.output_and_update(t, z, y, ref)[2](u_applied)
 
     def derivative(self, t: Array, z: Any, y: Any, ref: Any, u_applied: Array) -> Any:
         raise ParameterError(

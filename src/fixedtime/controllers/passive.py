@@ -7,7 +7,7 @@ from typing import Any
 import jax.numpy as jnp
 from jax import Array
 
-from fixedtime.controllers.stateless import StatelessController
+from fixedtime.controllers.contract import StatelessController
 from fixedtime.core.pytree import pytree_dataclass, static_field
 from fixedtime.core.validate import require
 

@@ -40,6 +40,7 @@ from typing import NamedTuple
 import jax.numpy as jnp
 from jax import Array
 
+from fixedtime.controllers.contract import StatelessController
 from fixedtime.controllers.quadrotor_nftbs import (
     LoopGains,
     attitude_error,
@@ -50,7 +51,6 @@ from fixedtime.controllers.quadrotor_nftbs import (
     thrust_command,
     translational_table2,
 )
-from fixedtime.controllers.stateless import StatelessController
 from fixedtime.core.functions import sig
 from fixedtime.core.pytree import pytree_dataclass
 from fixedtime.core.validate import in_open, positive, require

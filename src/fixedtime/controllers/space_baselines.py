@@ -44,8 +44,8 @@ import jax
 import jax.numpy as jnp
 from jax import Array
 
+from fixedtime.controllers.contract import StatelessController
 from fixedtime.controllers.space_dobftsmc import SpaceManipulatorModel, safe_norm
-from fixedtime.controllers.stateless import StatelessController
 from fixedtime.core.blocks import SignalInfo
 from fixedtime.core.functions import abs_pow, sat_boundary_layer, sig
 from fixedtime.core.pytree import pytree_dataclass

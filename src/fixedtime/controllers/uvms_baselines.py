@@ -33,7 +33,7 @@ from typing import ClassVar
 import jax.numpy as jnp
 from jax import Array
 
-from fixedtime.controllers.stateless import StatelessController
+from fixedtime.controllers.contract import StatelessController
 from fixedtime.controllers.tsm import (
     TSMGains,
     check_switching,

@@ -24,6 +24,7 @@ from typing import ClassVar, NamedTuple
 import jax.numpy as jnp
 from jax import Array
 
+from fixedtime.controllers.contract import OutputFromRate
 from fixedtime.core.blocks import SignalInfo
 from fixedtime.core.functions import sig
 from fixedtime.core.pytree import pytree_dataclass, static_field
@@ -86,7 +87,7 @@ class IsmcState(NamedTuple):
 
 
 @pytree_dataclass
-class UvmsFtdoIsmc:
+class UvmsFtdoIsmc(OutputFromRate):
     """FTDO-ISMC of L53-L79 on the UVMS task space; ``model`` is the nominal plant."""
 
     gains: IsmcGains = IsmcGains()
@@ -127,12 +128,3 @@ class UvmsFtdoIsmc:
             return IsmcState(rate_I, self.observer.derivative(z.observer, e2, phi))
 
         return tau, signals, rate
-
-    def output(self, t: Array, z: IsmcState, y: UvmsMeasurement, ref: TaskReference):
-        u, signals, _ = self.output_and_rate(t, z, y, ref)
-        return u, signals
-
-    def derivative(
-        self, t: Array, z: IsmcState, y: UvmsMeasurement, ref: TaskReference, u_applied: Array
-    ) -> IsmcState:
-        return self.output_and_rate(t, z, y, ref)[2](u_applied)
