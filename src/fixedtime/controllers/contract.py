@@ -3,6 +3,7 @@ from the part a law defines: no state at all, or one fused evaluation of output 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from jax import Array
@@ -20,25 +21,29 @@ class StatelessController:
         return ()
 
 
+def _parts_of(fused: str) -> tuple[Callable[..., Any], Callable[..., Any]]:
+    """``output`` and the state method (``derivative`` or ``update``) of a law whose method
+    ``fused(t, z, y, ref)`` returns ``(u, signals, state_of(u_applied))``."""
+
+    def output(self: Any, t: Array, z: Any, y: Any, ref: Any) -> tuple[Array, dict[str, Array]]:
+        u, signals, _ = getattr(self, fused)(t, z, y, ref)
+        return u, signals
+
+    def state(self: Any, t: Array, z: Any, y: Any, ref: Any, u_applied: Array) -> Any:
+        return getattr(self, fused)(t, z, y, ref)[2](u_applied)
+
+    return output, state
+
+
 class OutputFromRate:
     """Mix-in for a continuous-time law that defines ``output_and_rate(t, z, y, ref) ->
     (u, signals, rate)``: ``output`` and ``derivative`` are its parts."""
 
-    def output(self, t: Array, z: Any, y: Any, ref: Any) -> tuple[Array, dict[str, Array]]:
-        u, signals, _ = self.output_and_rate(t, z, y, ref)  # type: ignore[attr-defined]
-        return u, signals
-
-    def derivative(self, t: Array, z: Any, y: Any, ref: Any, u_applied: Array) -> Any:
-        return self.output_and_rate(t, z, y, ref)[2](u_applied)  # type: ignore[attr-defined]
+    output, derivative = _parts_of("output_and_rate")
 
 
 class OutputFromUpdate:
     """Mix-in for a sampled-data law that defines ``output_and_update(t, z, y, ref) ->
     (u, signals, next_state)``: ``output`` and ``update`` are its parts."""
 
-    def output(self, t: Array, z: Any, y: Any, ref: Any) -> tuple[Array, dict[str, Array]]:
-        u, signals, _ = self.output_and_update(t, z, y, ref)  # type: ignore[attr-defined]
-        return u, signals
-
-    def update(self, t: Array, z: Any, y: Any, ref: Any, u_applied: Array) -> Any:
-        return self.output_and_update(t, z, y, ref)[2](u_applied)  # type: ignore[attr-defined]
+    output, update = _parts_of("output_and_update")
