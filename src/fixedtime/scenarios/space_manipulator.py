@@ -18,6 +18,7 @@ from the logged q, q', u_applied and d (:func:`lumped_truth`). Every key is sett
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
